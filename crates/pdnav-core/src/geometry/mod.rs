@@ -1,0 +1,2 @@
+//! Geometry on nalgebra: quaternion conventions, rotation of series, angular velocity,
+//! integration and trajectory alignment. One concern per file.

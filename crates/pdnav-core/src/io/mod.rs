@@ -1,0 +1,3 @@
+//! Trajectory files (TUM, CSV) and the location of the shared real data sets.
+
+pub mod shared_data;

@@ -1,0 +1,1 @@
+//! Trajectory metrics (ATE, RTE, RPE, TLR, MCS) under named protocols.

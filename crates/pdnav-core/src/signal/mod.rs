@@ -1,0 +1,1 @@
+//! Signal processing: the paper's STFT front end, resampling and decimation.

@@ -1,0 +1,1 @@
+//! A timed sequence of positions with optional orientations.

@@ -1,0 +1,10 @@
+//! pdnav-model: the PedestrianDiffusion network in burn: spectra in the graph, the VAE spectral
+//! encoder, text conditioning (CLIP), the conditional 3D UNet, the diffusion schedule and solver,
+//! and the dual-domain loss.
+
+pub mod diffusion;
+pub mod loss;
+pub mod spectra;
+pub mod text;
+pub mod unet;
+pub mod vae;

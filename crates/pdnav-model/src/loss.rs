@@ -1,0 +1,1 @@
+//! The dual-domain loss (five Huber terms per modality, Kendall weighting).

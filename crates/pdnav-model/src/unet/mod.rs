@@ -1,0 +1,1 @@
+//! The conditional 3D UNet (diffusers UNet3DConditionModel configuration).

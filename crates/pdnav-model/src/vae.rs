@@ -1,0 +1,1 @@
+//! The VAE spectral encoder, its decoder and its pre-training objective.

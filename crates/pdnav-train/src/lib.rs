@@ -1,0 +1,1 @@
+//! pdnav-train: training, inference, evaluation and reports.

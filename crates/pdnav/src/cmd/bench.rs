@@ -1,0 +1,8 @@
+//! `pdnav bench`.
+
+#[derive(clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<()> {
+    anyhow::bail!("`pdnav bench` is not built yet")
+}

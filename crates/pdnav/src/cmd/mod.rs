@@ -1,0 +1,8 @@
+//! One module per subcommand: argument parsing and printing only; the work lives in the library crates.
+
+pub mod bench;
+pub mod convert;
+pub mod inspect;
+pub mod metrics;
+pub mod model;
+pub mod simulate;
