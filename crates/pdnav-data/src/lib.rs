@@ -1,2 +1,23 @@
 //! pdnav-data: every source of IMU recordings, brought into one [`recording::Recording`] type in a
 //! gravity-aligned world frame at 100 Hz, plus the pedestrian simulator, windows and prompts.
+//!
+//! [`loaders::load`] reads a dataset sequence (format detected by [`loaders::detect`]);
+//! [`labels`] says how the velocity and angular-velocity labels are made from ground truth, the
+//! same way for every source; [`summary`] is what `pdnav inspect` reports.
+
+pub mod error;
+pub mod labels;
+pub mod loaders;
+pub mod prompt;
+pub mod recording;
+pub mod simulator;
+pub mod summary;
+pub mod windows;
+
+pub use error::{Error, Result};
+pub use loaders::{detect, load, Format, LoadOptions};
+pub use recording::{
+    Calibration, CalibrationFit, CalibrationMethod, GroundTruth, Metadata, OrientationSource,
+    Provenance, Recording, Repair, RepairKind, RECORDING_RATE_HZ,
+};
+pub use summary::{CalibrationSummary, RecordingSummary};

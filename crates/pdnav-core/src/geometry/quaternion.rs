@@ -73,6 +73,7 @@ pub fn make_sign_continuous(q: &mut [UnitQuaternion<f64>]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::test_support::{assert_quat_close, assert_vec_close};
     use approx::assert_relative_eq;
     use nalgebra::Vector3;
 
@@ -82,9 +83,9 @@ mod tests {
         let h = std::f64::consts::FRAC_1_SQRT_2;
         let a = parse_quat([h, 0.0, 0.0, h], QuatOrder::Wxyz).unwrap();
         let b = parse_quat([0.0, 0.0, h, h], QuatOrder::Xyzw).unwrap();
-        assert_relative_eq!(a.coords, b.coords, epsilon = 1e-15);
+        assert_quat_close(&a, &b, 1e-15);
         let x_to_y = a * Vector3::x();
-        assert_relative_eq!(x_to_y, Vector3::y(), epsilon = 1e-15);
+        assert_vec_close(&x_to_y, &Vector3::y(), 1e-15);
     }
 
     #[test]
@@ -135,7 +136,7 @@ mod tests {
             assert!(a.coords.dot(&b.coords) >= 0.0);
         }
         for (a, b) in q.iter().zip(&original) {
-            assert_relative_eq!(a.coords, b.coords, epsilon = 1e-15);
+            assert_quat_close(a, b, 1e-15);
         }
     }
 }

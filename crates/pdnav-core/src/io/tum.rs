@@ -1,0 +1,168 @@
+//! TUM trajectory files: one pose per line, `t x y z qx qy qz qw` (seconds, metres, quaternion
+//! scalar last, body -> world), separated by whitespace; `#` comment lines and blank lines are
+//! skipped. This is the format evo and the TUM RGB-D benchmark read.
+//!
+//! Position-only files with four columns `t x y z` are accepted too (every line must then have
+//! four), and position-only trajectories are written that way, so that no orientation is ever
+//! invented. Malformed input is an [`Error::Parse`] naming file and line.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use crate::geometry::{parse_quat, quat_components, QuatOrder};
+use crate::trajectory::Trajectory;
+use crate::{Error, Result};
+
+/// Columns of a full TUM line.
+pub const TUM_COLUMNS: usize = 8;
+/// Columns of a position-only line.
+pub const TUM_POSITION_COLUMNS: usize = 4;
+
+const COLUMN_NAMES: [&str; TUM_COLUMNS] = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"];
+
+/// Reads a TUM file.
+pub fn read_tum(path: impl AsRef<Path>) -> Result<Trajectory> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_tum(&text, path)
+}
+
+/// Parses TUM text; `path` names the source in errors.
+pub fn parse_tum(text: &str, path: &Path) -> Result<Trajectory> {
+    let err = |line: usize, msg: String| Error::Parse {
+        path: path.to_path_buf(),
+        line,
+        msg,
+    };
+    let mut t = Vec::new();
+    let mut p = Vec::new();
+    let mut q = Vec::new();
+    // (columns, line number) of the first pose line.
+    let mut layout: Option<(usize, usize)> = None;
+    for (idx, raw) in text.lines().enumerate() {
+        let line = idx + 1;
+        let content = raw.trim();
+        if content.is_empty() || content.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = content.split_whitespace().collect();
+        let columns = match layout {
+            None => {
+                if fields.len() != TUM_COLUMNS && fields.len() != TUM_POSITION_COLUMNS {
+                    return Err(err(
+                        line,
+                        format!(
+                            "expected {TUM_COLUMNS} columns (t x y z qx qy qz qw) or \
+                             {TUM_POSITION_COLUMNS} (t x y z), found {}",
+                            fields.len()
+                        ),
+                    ));
+                }
+                layout = Some((fields.len(), line));
+                fields.len()
+            }
+            Some((columns, first)) => {
+                if fields.len() != columns {
+                    return Err(err(
+                        line,
+                        format!(
+                            "expected {columns} columns like line {first}, found {}",
+                            fields.len()
+                        ),
+                    ));
+                }
+                columns
+            }
+        };
+        let mut v = [0.0; TUM_COLUMNS];
+        for (k, field) in fields.iter().enumerate() {
+            let value: f64 = field.parse().map_err(|_| {
+                err(
+                    line,
+                    format!(
+                        "column {} ({}): '{field}' is not a number",
+                        k + 1,
+                        COLUMN_NAMES[k]
+                    ),
+                )
+            })?;
+            if !value.is_finite() {
+                return Err(err(
+                    line,
+                    format!(
+                        "column {} ({}): '{field}' is not finite",
+                        k + 1,
+                        COLUMN_NAMES[k]
+                    ),
+                ));
+            }
+            v[k] = value;
+        }
+        if let Some(&prev) = t.last() {
+            if v[0] == prev {
+                return Err(err(line, format!("duplicate timestamp {}", fields[0])));
+            }
+            if v[0] < prev {
+                return Err(err(
+                    line,
+                    format!(
+                        "timestamp {} is earlier than the previous one ({prev}); timestamps must \
+                         increase",
+                        fields[0]
+                    ),
+                ));
+            }
+        }
+        t.push(v[0]);
+        p.push(Vector3::new(v[1], v[2], v[3]));
+        if columns == TUM_COLUMNS {
+            let quat = parse_quat([v[4], v[5], v[6], v[7]], QuatOrder::Xyzw)
+                .map_err(|e| err(line, format!("orientation: {e}")))?;
+            q.push(quat);
+        }
+    }
+    let Some((columns, _)) = layout else {
+        return Err(Error::File {
+            path: path.to_path_buf(),
+            msg: "no poses (the file is empty or holds only comments and blank lines)".into(),
+        });
+    };
+    Ok(Trajectory {
+        t,
+        p,
+        q: (columns == TUM_COLUMNS).then_some(q),
+    })
+}
+
+/// Writes a TUM file (with a `#` header line). Numbers use the shortest representation that
+/// reads back to the same f64, so a write/read round trip is exact.
+pub fn write_tum(path: impl AsRef<Path>, traj: &Trajectory) -> Result<()> {
+    let path = path.as_ref();
+    traj.validate()?;
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut w = BufWriter::new(File::create(path).map_err(io)?);
+    let header = match traj.q {
+        Some(_) => "# t x y z qx qy qz qw",
+        None => "# t x y z",
+    };
+    writeln!(w, "{header}").map_err(io)?;
+    for i in 0..traj.len() {
+        let p = &traj.p[i];
+        write!(w, "{} {} {} {}", traj.t[i], p.x, p.y, p.z).map_err(io)?;
+        if let Some(q) = &traj.q {
+            let [x, y, z, qw] = quat_components(&q[i], QuatOrder::Xyzw);
+            write!(w, " {x} {y} {z} {qw}").map_err(io)?;
+        }
+        writeln!(w).map_err(io)?;
+    }
+    w.flush().map_err(io)
+}

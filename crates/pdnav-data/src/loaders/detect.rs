@@ -1,0 +1,230 @@
+//! Which dataset format a path holds, from its layout alone (no file is parsed).
+//!
+//! Rules (the layouts of docs/DATA.md):
+//! * OxIOD: a file `imuN.csv` with `viN.csv` beside it, or a `syn/` folder holding exactly one
+//!   such pair.
+//! * EuRoC: a sequence folder holding `mav0/imu0/data.csv` and
+//!   `mav0/state_groundtruth_estimate0/data.csv` (or the `mav0` folder itself).
+//! * RoNIN: a sequence folder holding `data.hdf5` and `info.json`.
+//! * RIDI: a sequence folder holding `processed/data.csv` (or that `processed` folder).
+//! * TLIO: a sequence folder holding `imu0_resampled.npy`.
+//! * Phone: never guessed from the layout; name it with `--format phone`.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use crate::{Error, Result};
+
+/// A recording format pdnav knows about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    Oxiod,
+    Euroc,
+    Ridi,
+    Ronin,
+    Tlio,
+    Phone,
+}
+
+impl Format {
+    pub const ALL: [Format; 6] = [
+        Format::Oxiod,
+        Format::Euroc,
+        Format::Ridi,
+        Format::Ronin,
+        Format::Tlio,
+        Format::Phone,
+    ];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Oxiod => "oxiod",
+            Format::Euroc => "euroc",
+            Format::Ridi => "ridi",
+            Format::Ronin => "ronin",
+            Format::Tlio => "tlio",
+            Format::Phone => "phone",
+        }
+    }
+
+    /// The dataset's name as the paper writes it.
+    pub fn dataset_name(self) -> &'static str {
+        match self {
+            Format::Oxiod => "OxIOD",
+            Format::Euroc => "EuRoC",
+            Format::Ridi => "RIDI",
+            Format::Ronin => "RoNIN",
+            Format::Tlio => "TLIO",
+            Format::Phone => "phone",
+        }
+    }
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Format {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        let lower = s.to_ascii_lowercase();
+        Format::ALL
+            .into_iter()
+            .find(|f| f.name() == lower)
+            .ok_or_else(|| {
+                let names: Vec<_> = Format::ALL.iter().map(|f| f.name()).collect();
+                Error::invalid(format!(
+                    "unknown format {s:?} (expected one of {})",
+                    names.join(", ")
+                ))
+            })
+    }
+}
+
+/// The format of the recording at `path`.
+pub fn detect(path: &Path) -> Result<Format> {
+    if !path.exists() {
+        return Err(Error::file(path, "no such file or folder"));
+    }
+    if path.is_file() {
+        if oxiod_partner(path).is_some() {
+            return Ok(Format::Oxiod);
+        }
+        return Err(Error::file(
+            path,
+            "not a recognised recording file (an OxIOD imuN.csv needs its viN.csv beside it); \
+             give a sequence folder or --format",
+        ));
+    }
+    if euroc_root(path).is_some() {
+        return Ok(Format::Euroc);
+    }
+    if path.join("data.hdf5").is_file() && path.join("info.json").is_file() {
+        return Ok(Format::Ronin);
+    }
+    if path.join("processed").join("data.csv").is_file()
+        || (path.file_name().is_some_and(|n| n == "processed") && path.join("data.csv").is_file())
+    {
+        return Ok(Format::Ridi);
+    }
+    if path.join("imu0_resampled.npy").is_file() {
+        return Ok(Format::Tlio);
+    }
+    match oxiod_pairs(path)?.len() {
+        0 => {}
+        1 => return Ok(Format::Oxiod),
+        n => {
+            return Err(Error::file(
+                path,
+                format!("holds {n} OxIOD imuN.csv/viN.csv pairs; give one imuN.csv"),
+            ))
+        }
+    }
+    Err(Error::file(
+        path,
+        "no known recording layout found (OxIOD, EuRoC, RoNIN, RIDI, TLIO); see docs/DATA.md, \
+         or give --format",
+    ))
+}
+
+/// For an OxIOD `imuN.csv`, the `viN.csv` beside it (if both exist).
+pub fn oxiod_partner(imu: &Path) -> Option<PathBuf> {
+    let name = imu.file_name()?.to_str()?;
+    let n = name.strip_prefix("imu")?.strip_suffix(".csv")?;
+    if n.is_empty() || !n.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let vi = imu.with_file_name(format!("vi{n}.csv"));
+    (imu.is_file() && vi.is_file()).then_some(vi)
+}
+
+/// The `imuN.csv` files of a folder that have their `viN.csv` partner, sorted.
+pub fn oxiod_pairs(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries = std::fs::read_dir(dir).map_err(|source| Error::Io {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut imus: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| oxiod_partner(p).is_some())
+        .collect();
+    imus.sort();
+    Ok(imus)
+}
+
+/// The `mav0` folder of a EuRoC sequence given as the sequence folder or as `mav0` itself.
+pub fn euroc_root(path: &Path) -> Option<PathBuf> {
+    [path.join("mav0"), path.to_path_buf()]
+        .into_iter()
+        .find(|root| {
+            root.join("imu0").join("data.csv").is_file()
+                && root
+                    .join("state_groundtruth_estimate0")
+                    .join("data.csv")
+                    .is_file()
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::fs;
+
+    fn touch(p: &Path) {
+        fs::create_dir_all(p.parent().unwrap()).unwrap();
+        fs::write(p, "").unwrap();
+    }
+
+    #[test]
+    fn detects_every_layout() {
+        let d = tempfile::tempdir().unwrap();
+        let r = d.path();
+        touch(&r.join("ox/syn/imu3.csv"));
+        touch(&r.join("ox/syn/vi3.csv"));
+        touch(&r.join("eu/SEQ/mav0/imu0/data.csv"));
+        touch(&r.join("eu/SEQ/mav0/state_groundtruth_estimate0/data.csv"));
+        touch(&r.join("ronin/a000_1/data.hdf5"));
+        touch(&r.join("ronin/a000_1/info.json"));
+        touch(&r.join("ridi/dan_bag1/processed/data.csv"));
+        touch(&r.join("tlio/123/imu0_resampled.npy"));
+        assert_eq!(detect(&r.join("ox/syn/imu3.csv")).unwrap(), Format::Oxiod);
+        assert_eq!(detect(&r.join("ox/syn")).unwrap(), Format::Oxiod);
+        assert_eq!(detect(&r.join("eu/SEQ")).unwrap(), Format::Euroc);
+        assert_eq!(detect(&r.join("eu/SEQ/mav0")).unwrap(), Format::Euroc);
+        assert_eq!(detect(&r.join("ronin/a000_1")).unwrap(), Format::Ronin);
+        assert_eq!(detect(&r.join("ridi/dan_bag1")).unwrap(), Format::Ridi);
+        assert_eq!(detect(&r.join("ridi/dan_bag1/processed")).unwrap(), Format::Ridi);
+        assert_eq!(detect(&r.join("tlio/123")).unwrap(), Format::Tlio);
+    }
+
+    #[test]
+    fn ambiguous_or_unknown_paths_are_errors() {
+        let d = tempfile::tempdir().unwrap();
+        let r = d.path();
+        for n in [1, 2] {
+            touch(&r.join(format!("syn/imu{n}.csv")));
+            touch(&r.join(format!("syn/vi{n}.csv")));
+        }
+        touch(&r.join("syn/imu9.csv"));
+        let e = detect(&r.join("syn")).unwrap_err().to_string();
+        assert!(e.contains("2 OxIOD"), "{e}");
+        assert!(detect(&r.join("syn/imu9.csv")).is_err());
+        assert!(detect(&r.join("missing")).is_err());
+        assert!(detect(r).is_err());
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for f in Format::ALL {
+            assert_eq!(f.name().parse::<Format>().unwrap(), f);
+        }
+        assert_eq!("OxIOD".parse::<Format>().unwrap(), Format::Oxiod);
+        assert!("kitti".parse::<Format>().is_err());
+    }
+}

@@ -1,0 +1,57 @@
+//! Dataset loaders: each turns one sequence on disk into a [`Recording`].
+//!
+//! [`load`] detects the format (or takes it from the caller) and dispatches. Shared steps live in
+//! helper modules: reading numeric tables with line numbers ([`table`]), repairing flagged samples
+//! ([`repair`]), bringing a stream to 100 Hz ([`rate`]), the IMU-to-ground-truth calibration
+//! ([`imu_to_body`]) and motion-capture glitch detection ([`glitch`]).
+
+pub mod detect;
+pub mod euroc;
+pub mod oxiod;
+pub mod phone;
+pub mod ridi;
+pub mod ronin;
+pub mod split;
+pub mod tlio;
+
+pub(crate) mod coremotion;
+pub(crate) mod glitch;
+pub(crate) mod heading;
+pub(crate) mod imu_to_body;
+pub(crate) mod named_table;
+pub(crate) mod rate;
+pub(crate) mod repair;
+pub(crate) mod synced;
+pub(crate) mod table;
+
+use std::path::Path;
+
+pub use detect::{detect, Format};
+
+use crate::recording::{OrientationSource, Recording};
+use crate::Result;
+
+/// Choices a caller can make when loading.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// The orientation that rotates the IMU into the world frame; `None` takes the dataset's
+    /// default, which is what the authors' code uses (ground truth for OxIOD, TLIO and EuRoC;
+    /// the device's game rotation vector for RoNIN and RIDI).
+    pub orientation: Option<OrientationSource>,
+}
+
+/// Loads the recording at `path`, in `format` or the detected one.
+pub fn load(path: &Path, format: Option<Format>, options: &LoadOptions) -> Result<Recording> {
+    let format = match format {
+        Some(f) => f,
+        None => detect(path)?,
+    };
+    match format {
+        Format::Oxiod => oxiod::load(path, options),
+        Format::Euroc => euroc::load(path, options),
+        Format::Ridi => ridi::load(path, options),
+        Format::Ronin => ronin::load(path, options),
+        Format::Tlio => tlio::load(path, options),
+        Format::Phone => phone::load(path, options),
+    }
+}

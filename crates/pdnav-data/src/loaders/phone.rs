@@ -1,0 +1,264 @@
+//! A user's own phone log: one CSV whose header names its columns (any order, ASCII case
+//! ignored, other columns ignored), so that pdnav runs on recordings without any dataset layout.
+//!
+//! | quantity | columns (aliases) | unit, convention |
+//! |---|---|---|
+//! | time (required, one) | `time_s`, `time_ms`, `time_us`, `time_ns`, `seconds_elapsed` | the name states the unit |
+//! | accelerometer (required) | `acc_x,y,z` (`accel_*`, `acce_*`) | m/s², gravity included, +9.81 up at rest (Android) |
+//! | gyroscope (required) | `gyro_x,y,z` (`gyr_*`) | rad/s, device frame |
+//! | orientation (optional) | `qw,qx,qy,qz` (`quat_*`, `ori_*`) | unit quaternion, device -> gravity-aligned world (z up); each component is named, so no order is assumed |
+//! | ground-truth position (optional) | `pos_x,y,z` (`gt_pos_*`) | m, in that same z-up world |
+//!
+//! Without an orientation the world frame comes from [`tilt_filter`]: the gyro integrated with
+//! the accelerometer's tilt correction, gravity-aligned with a free heading (0 at the start,
+//! drifting with the gyro bias); positions given without an orientation are then in a frame
+//! whose heading is unrelated to it, so evaluation needs an alignment that solves the heading.
+//! Without positions the recording has no ground truth and no labels. Any rate is accepted (a
+//! rate that is not a multiple of 100 Hz is interpolated onto the next one above before the
+//! anti-alias decimation); rows with empty fields are dropped and gaps up to [`MAX_GAP_S`]
+//! bridged. Two checks catch the usual export mistakes: the accelerometer must average about g
+//! in magnitude (not g units), and with an orientation the world-frame specific force must
+//! average about (0, 0, +g) (not an inverted quaternion, nor iOS's opposite sign).
+
+pub mod tilt_filter;
+
+use std::path::Path;
+
+use nalgebra::{UnitQuaternion, Vector3};
+use pdnav_core::geometry::{parse_quat, rotate_series, QuatOrder};
+
+use super::named_table::{read_named_table, Header, NamedTable};
+use super::synced::{RowNames, Stream};
+use super::LoadOptions;
+use crate::error::InFile;
+use crate::recording::{
+    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording, RECORDING_RATE_HZ,
+};
+use crate::{Error, Result};
+
+/// Time columns and their unit in seconds.
+pub const TIME_COLUMNS: [(&str, f64); 5] = [
+    ("time_s", 1.0),
+    ("time_ms", 1e-3),
+    ("time_us", 1e-6),
+    ("time_ns", 1e-9),
+    ("seconds_elapsed", 1.0),
+];
+/// Accepted names of the accelerometer columns, one set per row.
+pub const ACC_COLUMNS: [[&str; 3]; 3] = [
+    ["acc_x", "acc_y", "acc_z"],
+    ["accel_x", "accel_y", "accel_z"],
+    ["acce_x", "acce_y", "acce_z"],
+];
+pub const GYRO_COLUMNS: [[&str; 3]; 2] = [["gyro_x", "gyro_y", "gyro_z"], ["gyr_x", "gyr_y", "gyr_z"]];
+/// Orientation components, named w, x, y, z in each set.
+pub const QUAT_COLUMNS: [[&str; 4]; 3] = [
+    ["qw", "qx", "qy", "qz"],
+    ["quat_w", "quat_x", "quat_y", "quat_z"],
+    ["ori_w", "ori_x", "ori_y", "ori_z"],
+];
+pub const POS_COLUMNS: [[&str; 3]; 2] = [["pos_x", "pos_y", "pos_z"], ["gt_pos_x", "gt_pos_y", "gt_pos_z"]];
+/// Longest run of missing rows (or gap in the timestamps) bridged by interpolation (s).
+pub const MAX_GAP_S: f64 = 0.2;
+/// Plausible mean |accelerometer| (m/s²): outside it the unit is not m/s².
+pub const ACCEL_NORM_RANGE: (f64, f64) = (5.0, 15.0);
+/// Largest distance (m/s²) of the mean world-frame specific force from (0, 0, g) accepted for a
+/// given orientation.
+pub const WORLD_GRAVITY_TOLERANCE: f64 = 1.5;
+
+/// Which selected column holds what.
+struct Layout {
+    time_scale: f64,
+    quat: bool,
+    pos: bool,
+}
+
+const T: usize = 0;
+const ACC: usize = 1;
+const GYRO: usize = 4;
+const QUAT: usize = 7;
+
+/// Loads a phone log CSV.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
+    if options.orientation == Some(OrientationSource::GroundTruth) {
+        return Err(Error::Unsupported(format!(
+            "{}: a phone log has no ground-truth orientation; use the device source",
+            path.display()
+        )));
+    }
+    let mut layout = Layout {
+        time_scale: 1.0,
+        quat: false,
+        pos: false,
+    };
+    let table = read_named_table(path, |h| select(h, &mut layout))?;
+    let t: Vec<f64> = table.column(T).iter().map(|v| v * layout.time_scale).collect();
+    let mut repairs = Vec::new();
+    let stream = Stream::new(path, &t, &table.lines, RowNames::Lines, &table.complete, MAX_GAP_S, &mut repairs)?;
+    let vectors = |at: usize| -> Vec<Vector3<f64>> {
+        stream.kept.iter().map(|&i| vec3(&table, i, at)).collect()
+    };
+    let accel = vectors(ACC);
+    check_accel_unit(path, &accel)?;
+    let (t100, [specific_force, gyro]) = stream.imu_at_recording_rate([&accel, &vectors(GYRO)])?;
+
+    let orientation = if layout.quat {
+        let q = stream
+            .kept
+            .iter()
+            .map(|&i| quat(&table, i))
+            .collect::<Result<Vec<_>>>()?;
+        let q100 = stream.orientations_at(&q, &t100)?;
+        check_world_gravity(path, &q100, &specific_force)?;
+        q100
+    } else {
+        tilt_filter::tilt_attitude(&specific_force, &gyro, 1.0 / RECORDING_RATE_HZ)
+    };
+    let ground_truth = if layout.pos {
+        let pos_at = if layout.quat { QUAT + 4 } else { QUAT };
+        let position = stream.positions_at(&vectors(pos_at), &t100)?;
+        Some(GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(path)?)
+    } else {
+        None
+    };
+    let sequence = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Recording::from_device_frame(
+        t100,
+        specific_force,
+        gyro,
+        orientation,
+        OrientationSource::Device,
+        ground_truth,
+        Metadata {
+            dataset: "phone".into(),
+            sequence,
+            ..Metadata::default()
+        },
+        Provenance {
+            files: vec![path.to_path_buf()],
+            native_rate_hz: stream.measured_hz,
+            calibration: Calibration::from_dataset(),
+            repairs,
+        },
+    )
+    .in_file(path)
+}
+
+/// Picks the columns in the order time, accelerometer, gyro, [quaternion w, x, y, z],
+/// [position], recording in `layout` what was found.
+fn select(h: &Header, layout: &mut Layout) -> Result<Vec<usize>> {
+    let time_names: Vec<&str> = TIME_COLUMNS.iter().map(|(n, _)| *n).collect();
+    let time = h.find_one(&time_names)?.ok_or_else(|| {
+        Error::parse(
+            &h.path,
+            1,
+            format!(
+                "no time column: name it with its unit, one of {time_names:?} (columns: {})",
+                h.names.join(",")
+            ),
+        )
+    })?;
+    layout.time_scale = TIME_COLUMNS
+        .iter()
+        .find(|(n, _)| h.index(n) == Some(time))
+        .map_or(1.0, |(_, s)| *s);
+    let mut picked = vec![time];
+    picked.extend(vector_columns(h, &ACC_COLUMNS)?.ok_or_else(|| h.missing(&first_names(&ACC_COLUMNS)))?);
+    picked.extend(vector_columns(h, &GYRO_COLUMNS)?.ok_or_else(|| h.missing(&first_names(&GYRO_COLUMNS)))?);
+    if let Some(q) = vector_columns(h, &QUAT_COLUMNS)? {
+        layout.quat = true;
+        picked.extend(q);
+    }
+    if let Some(p) = vector_columns(h, &POS_COLUMNS)? {
+        layout.pos = true;
+        picked.extend(p);
+    }
+    Ok(picked)
+}
+
+fn first_names<const N: usize>(sets: &[[&'static str; N]]) -> Vec<&'static str> {
+    sets.iter().map(|s| s[0]).collect()
+}
+
+/// The columns of whichever name set of one quantity the header has: `None` when it has no
+/// column of any set, an error when a set is incomplete or two sets are present.
+fn vector_columns<const N: usize>(h: &Header, sets: &[[&'static str; N]]) -> Result<Option<[usize; N]>> {
+    let present: Vec<&[&str; N]> = sets
+        .iter()
+        .filter(|set| set.iter().any(|n| h.index(n).is_some()))
+        .collect();
+    match present.as_slice() {
+        [] => Ok(None),
+        [set] => {
+            let mut out = [0; N];
+            for (o, name) in out.iter_mut().zip(set.iter()) {
+                *o = h.index(name).ok_or_else(|| {
+                    Error::parse(
+                        &h.path,
+                        1,
+                        format!("has some of the columns {set:?} but not {name:?}"),
+                    )
+                })?;
+            }
+            Ok(Some(out))
+        }
+        many => Err(Error::parse(
+            &h.path,
+            1,
+            format!(
+                "columns {} name the same quantity; keep one set",
+                many.iter().map(|s| s[0]).collect::<Vec<_>>().join(", ")
+            ),
+        )),
+    }
+}
+
+fn vec3(table: &NamedTable, i: usize, at: usize) -> Vector3<f64> {
+    Vector3::new(table.get(i, at), table.get(i, at + 1), table.get(i, at + 2))
+}
+
+fn quat(table: &NamedTable, i: usize) -> Result<UnitQuaternion<f64>> {
+    let raw = [0, 1, 2, 3].map(|k| table.get(i, QUAT + k));
+    parse_quat(raw, QuatOrder::Wxyz)
+        .map_err(|e| Error::parse(&table.path, table.lines[i], format!("orientation: {e}")))
+}
+
+fn check_accel_unit(path: &Path, accel: &[Vector3<f64>]) -> Result<()> {
+    let mean = accel.iter().map(|a| a.norm()).sum::<f64>() / accel.len().max(1) as f64;
+    let (lo, hi) = ACCEL_NORM_RANGE;
+    if !(lo..=hi).contains(&mean) {
+        return Err(Error::file(
+            path,
+            format!(
+                "the accelerometer averages {mean:.3} in magnitude; expected m/s² with gravity \
+                 included (about 9.81); multiply g units by 9.81"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_world_gravity(
+    path: &Path,
+    q: &[UnitQuaternion<f64>],
+    specific_force: &[Vector3<f64>],
+) -> Result<()> {
+    let world = rotate_series(q, specific_force).in_file(path)?;
+    let mean = world.iter().sum::<Vector3<f64>>() / world.len().max(1) as f64;
+    let up = Vector3::new(0.0, 0.0, tilt_filter::G);
+    if (mean - up).norm() > WORLD_GRAVITY_TOLERANCE {
+        return Err(Error::file(
+            path,
+            format!(
+                "rotated by the orientation columns, the specific force averages ({:.2}, {:.2}, \
+                 {:.2}) m/s², not about (0, 0, 9.81): the quaternion must rotate device-frame \
+                 vectors into a z-up world (is it inverted, or the accelerometer's sign iOS's?)",
+                mean.x, mean.y, mean.z
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,186 @@
+//! Numeric comma-separated tables with line numbers kept, so that every complaint about a value
+//! can name its file and line.
+//!
+//! Lines starting with `#` are comments (EuRoC's header); blank lines are skipped. Each data line
+//! must have exactly the expected number of fields (a short last line is reported as a truncated
+//! file). An empty field or `nan` (any case) is a *missing* value: it is kept as NaN and the row is
+//! flagged, for the loader to repair or reject. Anything else that is not a finite number is an
+//! error.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+use crate::{Error, Result};
+
+/// A table of `columns` numbers per row, row-major.
+#[derive(Debug, Clone)]
+pub(crate) struct Table {
+    pub path: PathBuf,
+    pub columns: usize,
+    values: Vec<f64>,
+    /// 1-based line number of each row in the file.
+    pub lines: Vec<usize>,
+    /// Whether each row has all its values (no empty field or NaN).
+    pub complete: Vec<bool>,
+}
+
+impl Table {
+    pub fn rows(&self) -> usize {
+        self.lines.len()
+    }
+
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.values[i * self.columns..(i + 1) * self.columns]
+    }
+
+    /// Keeps the first `n` rows.
+    pub fn truncate(&mut self, n: usize) {
+        self.values.truncate(n * self.columns);
+        self.lines.truncate(n);
+        self.complete.truncate(n);
+    }
+
+    /// Keeps only the rows for which `keep` is true.
+    pub fn retain_rows(&mut self, keep: &[bool]) {
+        let mut values = Vec::with_capacity(self.values.len());
+        for (i, _) in keep.iter().enumerate().filter(|(_, k)| **k) {
+            values.extend_from_slice(self.row(i));
+        }
+        self.values = values;
+        let mut k = keep.iter();
+        self.lines.retain(|_| *k.next().unwrap_or(&false));
+        let mut k = keep.iter();
+        self.complete.retain(|_| *k.next().unwrap_or(&false));
+    }
+}
+
+/// Reads `path`, expecting `columns` fields on every data line.
+pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
+    let file = File::open(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut table = Table {
+        path: path.to_path_buf(),
+        columns,
+        values: Vec::new(),
+        lines: Vec::new(),
+        complete: Vec::new(),
+    };
+    let mut total_lines = 0;
+    for (index, line) in BufReader::new(file).lines().enumerate() {
+        let line_no = index + 1;
+        total_lines = line_no;
+        let line = line.map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let mut complete = true;
+        let mut count = 0;
+        for field in line.split(',') {
+            count += 1;
+            if count > columns {
+                break;
+            }
+            let value = parse_field(field.trim()).map_err(|msg| {
+                Error::parse(path, line_no, format!("column {count}: {msg}"))
+            })?;
+            complete &= !value.is_nan();
+            table.values.push(value);
+        }
+        if count != columns {
+            let found = line.split(',').count();
+            return Err(Error::parse(
+                path,
+                line_no,
+                format!("expected {columns} comma-separated columns, found {found}{}", hint(found, columns)),
+            ));
+        }
+        table.lines.push(line_no);
+        table.complete.push(complete);
+    }
+    if table.rows() == 0 {
+        return Err(Error::file(
+            path,
+            format!("no data rows (read {total_lines} lines)"),
+        ));
+    }
+    Ok(table)
+}
+
+fn hint(found: usize, columns: usize) -> &'static str {
+    if found < columns {
+        " (missing columns, or a truncated file)"
+    } else {
+        ""
+    }
+}
+
+/// A finite number, or NaN for a missing value (empty field or `nan`).
+fn parse_field(field: &str) -> std::result::Result<f64, String> {
+    if field.is_empty() || field.eq_ignore_ascii_case("nan") {
+        return Ok(f64::NAN);
+    }
+    match field.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("value {v} is not finite")),
+        Err(_) => Err(format!("{field:?} is not a number")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn write(content: &str) -> tempfile::NamedTempFile {
+        let mut f = tempfile::NamedTempFile::new().unwrap();
+        f.write_all(content.as_bytes()).unwrap();
+        f
+    }
+
+    #[test]
+    fn reads_values_comments_and_missing_fields() {
+        let f = write("#a,b,c\n1,2,3\n\n4, nan ,6\r\n7,,9\n");
+        let t = read_table(f.path(), 3).unwrap();
+        assert_eq!(t.rows(), 3);
+        assert_eq!(t.lines, vec![2, 4, 5]);
+        assert_eq!(t.row(0), &[1.0, 2.0, 3.0]);
+        assert_eq!(t.complete, vec![true, false, false]);
+        assert!(t.row(2)[1].is_nan());
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let f = write("1,2,3\n4,5\n");
+        let e = read_table(f.path(), 3).unwrap_err().to_string();
+        assert!(e.contains(":2:") && e.contains("found 2") && e.contains("truncated"), "{e}");
+        let f = write("1,2,3\n4,x,6\n");
+        let e = read_table(f.path(), 3).unwrap_err().to_string();
+        assert!(e.contains(":2:") && e.contains("column 2"), "{e}");
+        let f = write("1,2,3,4\n");
+        let e = read_table(f.path(), 3).unwrap_err().to_string();
+        assert!(e.contains(":1:") && e.contains("found 4"), "{e}");
+        let f = write("1,inf,3\n");
+        assert!(read_table(f.path(), 3).is_err());
+        let f = write("# only a header\n");
+        let e = read_table(f.path(), 3).unwrap_err().to_string();
+        assert!(e.contains("no data rows"), "{e}");
+    }
+
+    #[test]
+    fn retain_and_truncate_keep_lines_in_step() {
+        let f = write("1\n2\n3\n4\n");
+        let mut t = read_table(f.path(), 1).unwrap();
+        t.retain_rows(&[true, false, true, true]);
+        assert_eq!(t.lines, vec![1, 3, 4]);
+        assert_eq!(t.row(1), &[3.0]);
+        t.truncate(2);
+        assert_eq!((t.rows(), t.lines[1]), (2, 3));
+    }
+}

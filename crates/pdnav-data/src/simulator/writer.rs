@@ -1,0 +1,155 @@
+//! Writing simulated sequences in RIDI's layout, so that the RIDI loader reads them like real data:
+//! `<root>/datasets/data_publish_v2/<seq>/processed/data.csv` and `<root>/{train,val,test}_list.txt`.
+//!
+//! `data.csv` is what pandas' `to_csv` writes in RIDI's `gen_dataset.py`: an unnamed index column,
+//! `time` in ns, then the sensor columns and the pose, quaternions w, x, y, z. Phone sensor values
+//! (gyro, acce, linacce, grav, magnet, rv) are written at the phone's own single precision (Android
+//! delivers them as 32-bit floats) and the pose at double precision, each as the shortest decimal
+//! that reads back to the same number (ryu), which keeps the files small and the writing fast.
+
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::sequence::SimulatedSequence;
+use crate::loaders::split::Split;
+use crate::{Error, Result};
+
+/// Where RIDI keeps its sequence folders, under the data set root.
+pub const RIDI_SEQUENCES_DIR: &str = "datasets/data_publish_v2";
+/// The header of RIDI's `processed/data.csv`.
+pub const RIDI_HEADER: &str = ",time,gyro_x,gyro_y,gyro_z,acce_x,acce_y,acce_z,linacce_x,linacce_y,\
+linacce_z,grav_x,grav_y,grav_z,magnet_x,magnet_y,magnet_z,pos_x,pos_y,pos_z,ori_w,ori_x,ori_y,ori_z,\
+rv_w,rv_x,rv_y,rv_z";
+const WRITE_BUFFER_BYTES: usize = 1 << 20;
+
+/// The folder of sequence `name` under the data set `root`.
+pub fn sequence_dir(root: &Path, name: &str) -> PathBuf {
+    root.join(RIDI_SEQUENCES_DIR).join(name)
+}
+
+/// The `processed/data.csv` of sequence `name` under the data set `root`.
+pub fn sequence_csv(root: &Path, name: &str) -> PathBuf {
+    sequence_dir(root, name).join("processed").join("data.csv")
+}
+
+/// RIDI's split list file for `split` (train, val or test).
+pub fn split_list_path(root: &Path, split: Split) -> Result<PathBuf> {
+    let file = match split {
+        Split::Train => "train_list.txt",
+        Split::Val => "val_list.txt",
+        Split::Test => "test_list.txt",
+        other => return Err(Error::invalid(format!("RIDI has no {other} split"))),
+    };
+    Ok(root.join(file))
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes `seq` as a RIDI `data.csv` at `path` (parent folders created); returns the byte count.
+pub fn write_ridi_csv(path: &Path, seq: &SimulatedSequence) -> Result<u64> {
+    if let Some(dir) = path.parent() {
+        fs::create_dir_all(dir).map_err(io_error(dir))?;
+    }
+    let file = File::create(path).map_err(io_error(path))?;
+    let mut out = CountingWriter {
+        inner: BufWriter::with_capacity(WRITE_BUFFER_BYTES, file),
+        bytes: 0,
+    };
+    let mut row = Row {
+        line: Vec::with_capacity(512),
+        ryu: ryu::Buffer::new(),
+    };
+    row.line.extend_from_slice(RIDI_HEADER.as_bytes());
+    row.line.push(b'\n');
+    out.write(&row.line).map_err(io_error(path))?;
+    for i in 0..seq.len() {
+        row.line.clear();
+        row.int(i as i64);
+        row.int(seq.time_ns[i]);
+        for v in [&seq.gyro[i], &seq.acce[i], &seq.linacce[i], &seq.grav[i], &seq.magnet[i]] {
+            row.single3(v);
+        }
+        row.double3(&seq.position[i]);
+        row.quat(&seq.orientation[i], false);
+        row.quat(&seq.rv[i], true);
+        // Every field ends in a comma; the last one becomes the line end.
+        if let Some(last) = row.line.last_mut() {
+            *last = b'\n';
+        }
+        out.write(&row.line).map_err(io_error(path))?;
+    }
+    out.inner.flush().map_err(io_error(path))?;
+    Ok(out.bytes)
+}
+
+/// Writes a split list: one sequence name a line.
+pub fn write_split_list(path: &Path, names: &[&str]) -> Result<()> {
+    let mut text = String::new();
+    for n in names {
+        text.push_str(n);
+        text.push('\n');
+    }
+    fs::write(path, text).map_err(io_error(path))
+}
+
+struct CountingWriter<W: Write> {
+    inner: W,
+    bytes: u64,
+}
+
+impl<W: Write> CountingWriter<W> {
+    fn write(&mut self, data: &[u8]) -> std::io::Result<()> {
+        self.bytes += data.len() as u64;
+        self.inner.write_all(data)
+    }
+}
+
+/// One CSV line being formatted.
+struct Row {
+    line: Vec<u8>,
+    ryu: ryu::Buffer,
+}
+
+impl Row {
+    fn int(&mut self, v: i64) {
+        // Writing to a Vec cannot fail.
+        let _ = write!(self.line, "{v},");
+    }
+
+    fn single(&mut self, v: f64) {
+        self.line.extend_from_slice(self.ryu.format(v as f32).as_bytes());
+        self.line.push(b',');
+    }
+
+    fn double(&mut self, v: f64) {
+        self.line.extend_from_slice(self.ryu.format(v).as_bytes());
+        self.line.push(b',');
+    }
+
+    fn single3(&mut self, v: &Vector3<f64>) {
+        v.iter().for_each(|&x| self.single(x));
+    }
+
+    fn double3(&mut self, v: &Vector3<f64>) {
+        v.iter().for_each(|&x| self.double(x));
+    }
+
+    /// w, x, y, z.
+    fn quat(&mut self, q: &UnitQuaternion<f64>, single: bool) {
+        for x in [q.w, q.i, q.j, q.k] {
+            if single {
+                self.single(x)
+            } else {
+                self.double(x)
+            }
+        }
+    }
+}

@@ -1,0 +1,26 @@
+//! Cutting recordings into the paper's network samples and preparing them for the model.
+//!
+//! * [`WindowConfig`]: 100-sample windows, stride 33 for training (the authors' count) and 100 at
+//!   test time, where the tail is covered by a final end-aligned window and [`stitch`] joins
+//!   the per-window outputs back into one series;
+//! * [`Window`]: world-frame specific force and angular rate (`x`, 6 × 100 f32) and, with
+//!   ground truth, velocity and angular-velocity labels (`y`, 6 × 100 f32);
+//! * [`YawAugmentation`]: the random rotation about world z applied to inputs and labels alike;
+//! * [`Standardization`]: the global divisors of the STFT (the paper's, or computed from a
+//!   training set);
+//! * [`Batch`]: windows stacked into flat `(B, 6, 100)` arrays.
+
+mod batch;
+mod standardization;
+mod tiling;
+mod window;
+mod yaw_augmentation;
+
+pub use batch::Batch;
+pub use standardization::{
+    Standardization, PAPER_ACC_STD, PAPER_ANG_VEL_STD, PAPER_GYRO_STD, PAPER_STD_SCALING,
+    PAPER_VEL_STD,
+};
+pub use tiling::{stitch, Tile, Tiling, WindowConfig, TEST_STRIDE, TRAIN_STRIDE, WINDOW_LENGTH};
+pub use window::{Window, AXES, CHANNELS};
+pub use yaw_augmentation::{rotate_yaw, YawAugmentation};

@@ -1,0 +1,154 @@
+//! The OxIOD loader on the real recordings in ../shared/data/oxiod (skipped where absent).
+//!
+//! Checks, for every pair and both orientation sources: gravity lands on +z after calibration;
+//! the velocity labels integrate back to the Vicon path; the world-frame angular-velocity labels
+//! agree with the rotated gyro; the calibration is the 150-180 degree rotation and few-sample lag
+//! the reference measurements found.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use pdnav_core::geometry::{integrate_velocity, Integrator};
+use pdnav_core::io::shared_data::shared_data_or_skip;
+use pdnav_data::loaders::oxiod;
+use pdnav_data::{CalibrationMethod, LoadOptions, OrientationSource, Recording, RepairKind};
+
+/// The issue's tolerance on each axis of the mean world-frame specific force (m/s²).
+const GRAVITY_TOLERANCE: f64 = 0.35;
+const G: f64 = 9.81;
+
+fn imu_files(root: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.join("oxiod")];
+    while let Some(dir) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if pdnav_data::loaders::detect::oxiod_partner(&p).is_some() {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn load(imu: &Path, source: OrientationSource) -> Recording {
+    let options = LoadOptions {
+        orientation: Some(source),
+    };
+    oxiod::load(imu, &options).unwrap_or_else(|e| panic!("{}: {e}", imu.display()))
+}
+
+/// Samples in one second.
+const SECOND: usize = 100;
+
+fn path_length(p: &[Vector3<f64>], step: usize) -> f64 {
+    let sub: Vec<_> = p.iter().step_by(step).collect();
+    sub.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+}
+
+fn median(mut x: Vec<f64>) -> f64 {
+    let mid = x.len() / 2;
+    *x.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+#[test]
+fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
+    let Some(root) = shared_data_or_skip("every_real_oxiod_recording_calibrates_and_labels_correctly")
+    else {
+        return;
+    };
+    let files = imu_files(&root);
+    assert!(!files.is_empty(), "no OxIOD pairs under {}", root.display());
+    for imu in &files {
+        let rec = load(imu, OrientationSource::GroundTruth);
+        let name = &rec.metadata.sequence;
+        let f = rec.mean_world_specific_force();
+        let cal = &rec.provenance.calibration;
+        let CalibrationMethod::Estimated(fit) = &cal.method else {
+            panic!("{name}: OxIOD calibration must be estimated");
+        };
+        let angle = cal.imu_to_body.angle().to_degrees();
+        let glitches = rec
+            .provenance
+            .repairs
+            .iter()
+            .filter(|r| r.kind == RepairKind::GroundTruthGlitch)
+            .map(|r| r.samples)
+            .sum::<usize>();
+        let gt = rec.ground_truth.as_ref().unwrap();
+
+        // Velocity labels integrate back to the Vicon path.
+        let dt = 1.0 / pdnav_data::RECORDING_RATE_HZ;
+        let p = integrate_velocity(&gt.velocity, dt, gt.position[0], Integrator::Trapezoid);
+        let path = gt.path_length_m();
+        let max_err = p
+            .iter()
+            .zip(&gt.position)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        // Path lengths over 1 s steps: at 100 Hz the sum of |Δp| mostly measures Vicon jitter,
+        // which the centred difference averages out.
+        let integrated_path = path_length(&p, SECOND);
+        let gt_path = path_length(&gt.position, SECOND);
+
+        // World-frame angular-velocity labels against the gyro rotated by the ground truth.
+        let residual: Vec<f64> = gt
+            .angular_velocity
+            .iter()
+            .zip(&rec.angular_rate_world)
+            .map(|(a, b)| (a - b).norm())
+            .collect();
+        let label_rms = (gt.angular_velocity.iter().map(|w| w.norm_squared()).sum::<f64>()
+            / gt.len() as f64)
+            .sqrt();
+        let med = median(residual);
+        eprintln!(
+            "{name}: n={} f=({:.3},{:.3},{:.3}) R={angle:.1}deg lag={} fitres={:.3} glitches={glitches} \
+             path={path:.1}m maxerr={max_err:.4}m path1s={gt_path:.1}/{integrated_path:.1} w_med_res={med:.3} w_rms={label_rms:.2}",
+            rec.len(),
+            f.x,
+            f.y,
+            f.z,
+            fit.lag_samples,
+            fit.median_residual_rad_s
+        );
+        for axis in 0..3 {
+            let want = [0.0, 0.0, G][axis];
+            assert!(
+                (f[axis] - want).abs() <= GRAVITY_TOLERANCE,
+                "{name}: mean world specific force {f:?}"
+            );
+        }
+        assert!((150.0..=180.0).contains(&angle), "{name}: IMU-to-body angle {angle}");
+        assert!(fit.lag_samples.abs() <= 10, "{name}: lag {}", fit.lag_samples);
+        assert!(fit.median_residual_rad_s < 0.3, "{name}: fit residual");
+        assert!(max_err < 0.01 * path, "{name}: integrated path off by {max_err} m of {path} m");
+        assert!(
+            (integrated_path - gt_path).abs() < 0.01 * gt_path,
+            "{name}: path {integrated_path} vs {gt_path}"
+        );
+        assert!(med < 0.3 && med < 0.35 * label_rms, "{name}: ω labels vs gyro {med} (rms {label_rms})");
+    }
+}
+
+#[test]
+fn device_orientation_source_puts_gravity_on_z() {
+    let Some(root) = shared_data_or_skip("device_orientation_source_puts_gravity_on_z") else {
+        return;
+    };
+    for imu in imu_files(&root) {
+        let rec = load(&imu, OrientationSource::Device);
+        assert_eq!(rec.orientation_source, OrientationSource::Device);
+        let f = rec.mean_world_specific_force();
+        let horizontal = Vector3::new(f.x, f.y, 0.0).norm();
+        eprintln!("{}: device f=({:.3},{:.3},{:.3}) |h|={horizontal:.3}", rec.metadata.sequence, f.x, f.y, f.z);
+        assert!((f.z - G).abs() <= GRAVITY_TOLERANCE, "{}: {f:?}", rec.metadata.sequence);
+        assert!(horizontal <= 0.45, "{}: {f:?}", rec.metadata.sequence);
+    }
+}

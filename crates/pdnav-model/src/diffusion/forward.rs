@@ -1,0 +1,140 @@
+//! The forward (noising) process q(x_t | x₀) and the choice of training timesteps.
+
+use std::fmt;
+use std::str::FromStr;
+
+use burn::prelude::*;
+use pdnav_core::{Error, Result};
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+use super::schedule::NoiseSchedule;
+
+/// x_t = α_t·x₀ + σ_t·ε with one timestep per sample (`timesteps[b]` for batch row `b`, dim 0).
+pub fn add_noise<const D: usize>(
+    schedule: &NoiseSchedule,
+    x0: Tensor<D>,
+    noise: Tensor<D>,
+    timesteps: &[usize],
+) -> Result<Tensor<D>> {
+    let dims = x0.dims();
+    if noise.dims() != dims {
+        return Err(Error::invalid(format!(
+            "add_noise: noise shape {:?} differs from x0 shape {dims:?}",
+            noise.dims()
+        )));
+    }
+    if timesteps.len() != dims[0] {
+        return Err(Error::invalid(format!(
+            "add_noise: {} timesteps for a batch of {}",
+            timesteps.len(),
+            dims[0]
+        )));
+    }
+    let alphas = timesteps
+        .iter()
+        .map(|&t| schedule.alpha(t).map(|v| v as f32))
+        .collect::<Result<Vec<f32>>>()?;
+    let sigmas = timesteps
+        .iter()
+        .map(|&t| schedule.sigma(t).map(|v| v as f32))
+        .collect::<Result<Vec<f32>>>()?;
+    let (device, dtype) = (x0.device(), x0.dtype());
+    let mut per_sample = [1usize; D];
+    per_sample[0] = dims[0];
+    let column = |values: Vec<f32>| {
+        Tensor::<1>::from_data(TensorData::new(values, [dims[0]]), (&device, dtype))
+            .reshape(per_sample)
+    };
+    Ok(x0 * column(alphas) + noise * column(sigmas))
+}
+
+/// How training timesteps are drawn.
+///
+/// The paper (Algorithm 1) samples t uniformly; the authors' code only ever trains at t = 0
+/// (official-code.md §0.1). The variants keep both so they can be compared.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrainingTimesteps {
+    /// The paper: t ~ U{0, …, T−1} per sample (0-based; the paper's U{1..T}).
+    #[default]
+    Uniform,
+    /// t = 0 for every sample, noised at t = 0: an almost clean target (ᾱ₀ ≈ 0.99996).
+    Zero,
+    /// What the authors' training really fed the network: the timestep embedding gets t = 0, but
+    /// diffusers' `add_noise` called before `set_timesteps` looks the noise level up by position in
+    /// the reversed list [T−1, …, 0], so t = 0 is noised at the *largest* level T−1 (≈ pure noise,
+    /// 2.4e-4·x₀ + 1.0·ε). The net thus learns a regression from noise and conditioning to x₀.
+    AuthorsQuirk,
+}
+
+/// One batch of training timesteps.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TimestepDraw {
+    /// Timestep given to the network's timestep embedding, per sample.
+    pub model: Vec<usize>,
+    /// Schedule index whose (α, σ) [`add_noise`] uses, per sample.
+    pub noise_level: Vec<usize>,
+}
+
+impl TrainingTimesteps {
+    /// Draw timesteps for `batch` samples; only [`TrainingTimesteps::Uniform`] consumes `rng`.
+    pub fn draw<R: Rng + ?Sized>(
+        self,
+        schedule: &NoiseSchedule,
+        batch: usize,
+        rng: &mut R,
+    ) -> TimestepDraw {
+        let last = schedule.num_train_timesteps() - 1;
+        match self {
+            TrainingTimesteps::Uniform => {
+                let t: Vec<usize> = (0..batch).map(|_| rng.random_range(0..=last)).collect();
+                TimestepDraw {
+                    model: t.clone(),
+                    noise_level: t,
+                }
+            }
+            TrainingTimesteps::Zero => TimestepDraw {
+                model: vec![0; batch],
+                noise_level: vec![0; batch],
+            },
+            TrainingTimesteps::AuthorsQuirk => TimestepDraw {
+                model: vec![0; batch],
+                noise_level: vec![last; batch],
+            },
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            TrainingTimesteps::Uniform => "uniform",
+            TrainingTimesteps::Zero => "zero",
+            TrainingTimesteps::AuthorsQuirk => "authors-quirk",
+        }
+    }
+}
+
+impl fmt::Display for TrainingTimesteps {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for TrainingTimesteps {
+    type Err = Error;
+
+    fn from_str(s: &str) -> Result<Self> {
+        [
+            TrainingTimesteps::Uniform,
+            TrainingTimesteps::Zero,
+            TrainingTimesteps::AuthorsQuirk,
+        ]
+        .into_iter()
+        .find(|v| v.name() == s)
+        .ok_or_else(|| {
+            Error::invalid(format!(
+                "unknown training timesteps '{s}' (expected uniform, zero or authors-quirk)"
+            ))
+        })
+    }
+}

@@ -1,1 +1,0 @@
-//! The dual-domain loss (five Huber terms per modality, Kendall weighting).

@@ -1,0 +1,98 @@
+//! A safetensors weight file read with name and shape checks, so that a wrong or truncated file
+//! names the tensor at fault instead of giving silently wrong numbers.
+
+use std::path::{Path, PathBuf};
+
+use burn::prelude::*;
+use burn::tensor::{bf16, f16};
+use pdnav_core::{Error, Result};
+use safetensors::{Dtype, SafeTensors};
+
+/// The raw bytes of a safetensors file (parsed by [`Weights::parse`], which borrows them).
+pub(crate) struct WeightBytes {
+    path: PathBuf,
+    bytes: Vec<u8>,
+}
+
+impl WeightBytes {
+    pub(crate) fn read(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            bytes,
+        })
+    }
+
+    pub(crate) fn parse(&self) -> Result<Weights<'_>> {
+        let tensors = SafeTensors::deserialize(&self.bytes).map_err(|e| Error::File {
+            path: self.path.clone(),
+            msg: format!("not a safetensors file: {e}"),
+        })?;
+        Ok(Weights {
+            path: &self.path,
+            tensors,
+        })
+    }
+}
+
+/// Parsed tensors of one file; reads convert F32, F16 and BF16 to f32.
+pub(crate) struct Weights<'a> {
+    path: &'a Path,
+    tensors: SafeTensors<'a>,
+}
+
+impl Weights<'_> {
+    pub(crate) fn contains(&self, name: &str) -> bool {
+        self.tensors.tensor(name).is_ok()
+    }
+
+    fn error(&self, msg: String) -> Error {
+        Error::File {
+            path: self.path.to_path_buf(),
+            msg,
+        }
+    }
+
+    /// The tensor `name`, which must have exactly `shape`.
+    pub(crate) fn tensor<const D: usize>(
+        &self,
+        name: &str,
+        shape: [usize; D],
+        device: &Device,
+    ) -> Result<Tensor<D>> {
+        let view = self
+            .tensors
+            .tensor(name)
+            .map_err(|_| self.error(format!("tensor `{name}` is missing")))?;
+        if view.shape() != shape {
+            return Err(self.error(format!(
+                "tensor `{name}` has shape {:?}, the model expects {shape:?}",
+                view.shape()
+            )));
+        }
+        let bytes = view.data();
+        let values: Vec<f32> = match view.dtype() {
+            Dtype::F32 => bytes
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect(),
+            Dtype::F16 => bytes
+                .chunks_exact(2)
+                .map(|b| f16::from_le_bytes([b[0], b[1]]).to_f32())
+                .collect(),
+            Dtype::BF16 => bytes
+                .chunks_exact(2)
+                .map(|b| bf16::from_le_bytes([b[0], b[1]]).to_f32())
+                .collect(),
+            other => {
+                return Err(self.error(format!(
+                    "tensor `{name}` has dtype {other:?}; only F32, F16 and BF16 are supported"
+                )))
+            }
+        };
+        Ok(Tensor::from_data(TensorData::new(values, shape), device))
+    }
+}

@@ -1,1 +1,0 @@
-//! The VAE spectral encoder, its decoder and its pre-training objective.
