@@ -40,7 +40,8 @@ pub enum OrientationSource {
 }
 
 impl OrientationSource {
-    pub const ALL: [OrientationSource; 2] = [OrientationSource::Device, OrientationSource::GroundTruth];
+    pub const ALL: [OrientationSource; 2] =
+        [OrientationSource::Device, OrientationSource::GroundTruth];
 
     /// The command-line / JSON name.
     pub fn name(self) -> &'static str {

@@ -72,7 +72,11 @@ impl Recording {
             orientation_source: self.orientation_source,
             native_rate_hz: self.provenance.native_rate_hz,
             calibration: CalibrationSummary {
-                method: if fit.is_some() { "estimated" } else { "dataset" },
+                method: if fit.is_some() {
+                    "estimated"
+                } else {
+                    "dataset"
+                },
                 imu_to_body_wxyz: [q.w, q.i, q.j, q.k],
                 imu_to_body_angle_deg: cal.imu_to_body.angle().to_degrees(),
                 imu_lag_s: cal.imu_lag_s,

@@ -16,19 +16,24 @@ fn median(mut x: Vec<f64>) -> f64 {
 
 #[test]
 fn real_euroc_sequences_load_at_100_hz_with_consistent_labels() {
-    let Some(root) = shared_data_or_skip("real_euroc_sequences_load_at_100_hz_with_consistent_labels")
+    let Some(root) =
+        shared_data_or_skip("real_euroc_sequences_load_at_100_hz_with_consistent_labels")
     else {
         return;
     };
     for seq in SEQUENCES {
         let dir = root.join("euroc").join(seq);
-        let rec = euroc::load(&dir, &LoadOptions::default())
-            .unwrap_or_else(|e| panic!("{seq}: {e}"));
+        let rec =
+            euroc::load(&dir, &LoadOptions::default()).unwrap_or_else(|e| panic!("{seq}: {e}"));
         assert_eq!(rec.metadata.sequence, seq);
         assert_eq!(rec.orientation_source, OrientationSource::GroundTruth);
         assert_eq!(rec.provenance.native_rate_hz, 200.0);
         let s = rec.summary();
-        assert!((s.rate_hz - RECORDING_RATE_HZ).abs() < 1e-3, "{seq}: {} Hz", s.rate_hz);
+        assert!(
+            (s.rate_hz - RECORDING_RATE_HZ).abs() < 1e-3,
+            "{seq}: {} Hz",
+            s.rate_hz
+        );
         // The ground truth covers ~83 s (V1_02) / ~99 s (MH_04) of the IMU's span.
         assert!(s.duration_s > 80.0, "{seq}: {} s", s.duration_s);
 
@@ -38,9 +43,18 @@ fn real_euroc_sequences_load_at_100_hz_with_consistent_labels() {
             assert!((f[axis] - want).abs() <= GRAVITY_TOLERANCE, "{seq}: {f:?}");
         }
         let gt = rec.ground_truth.as_ref().unwrap();
-        let p = integrate_velocity(&gt.velocity, 1.0 / RECORDING_RATE_HZ, gt.position[0], Integrator::Trapezoid);
+        let p = integrate_velocity(
+            &gt.velocity,
+            1.0 / RECORDING_RATE_HZ,
+            gt.position[0],
+            Integrator::Trapezoid,
+        );
         let path = gt.path_length_m();
-        let max_err = p.iter().zip(&gt.position).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        let max_err = p
+            .iter()
+            .zip(&gt.position)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
         let int_path: f64 = p.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
         let w_res: Vec<f64> = gt
             .angular_velocity
@@ -48,7 +62,13 @@ fn real_euroc_sequences_load_at_100_hz_with_consistent_labels() {
             .zip(&rec.angular_rate_world)
             .map(|(a, b)| (a - b).norm())
             .collect();
-        let w_rms = (gt.angular_velocity.iter().map(Vector3::norm_squared).sum::<f64>() / gt.len() as f64).sqrt();
+        let w_rms = (gt
+            .angular_velocity
+            .iter()
+            .map(Vector3::norm_squared)
+            .sum::<f64>()
+            / gt.len() as f64)
+            .sqrt();
         let med = median(w_res);
         eprintln!(
             "{seq}: n={} f=({:.3},{:.3},{:.3}) path={path:.2} int_path={int_path:.2} max_err={max_err:.4} \
@@ -59,9 +79,15 @@ fn real_euroc_sequences_load_at_100_hz_with_consistent_labels() {
             f.z
         );
         assert!(max_err < 0.01 * path, "{seq}: {max_err} m of {path} m");
-        assert!((int_path - path).abs() < 0.01 * path, "{seq}: {int_path} vs {path}");
+        assert!(
+            (int_path - path).abs() < 0.01 * path,
+            "{seq}: {int_path} vs {path}"
+        );
         // The gyro carries a bias of a few 0.01 rad/s (EuRoC's own estimate), hence 0.15.
-        assert!(med < 0.15 && med < 0.5 * w_rms, "{seq}: ω labels vs gyro {med} (rms {w_rms})");
+        assert!(
+            med < 0.15 && med < 0.5 * w_rms,
+            "{seq}: ω labels vs gyro {med} (rms {w_rms})"
+        );
     }
 }
 

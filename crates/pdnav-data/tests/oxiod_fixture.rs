@@ -1,5 +1,5 @@
 //! The OxIOD loader on a synthetic pair with known truth (tests/fixtures/oxiod, made by an
-//! independent numpy/scipy generator: see tests/fixtures/README.md), and on broken copies of it.
+//! independent numpy/scipy generator: see tests/fixtures/oxiod/README.md), and on broken copies of it.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -27,7 +27,11 @@ fn expected() -> Value {
 }
 
 fn vec3(v: &Value) -> Vector3<f64> {
-    Vector3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+    Vector3::new(
+        v[0].as_f64().unwrap(),
+        v[1].as_f64().unwrap(),
+        v[2].as_f64().unwrap(),
+    )
 }
 
 fn quat_wxyz(v: &Value) -> UnitQuaternion<f64> {
@@ -36,13 +40,20 @@ fn quat_wxyz(v: &Value) -> UnitQuaternion<f64> {
 }
 
 fn load(imu: &Path, source: Option<OrientationSource>) -> pdnav_data::Result<Recording> {
-    oxiod::load(imu, &LoadOptions {
-        orientation: source,
-    })
+    oxiod::load(
+        imu,
+        &LoadOptions {
+            orientation: source,
+        },
+    )
 }
 
 fn repair(rec: &Recording, kind: RepairKind) -> Vec<&Repair> {
-    rec.provenance.repairs.iter().filter(|r| r.kind == kind).collect()
+    rec.provenance
+        .repairs
+        .iter()
+        .filter(|r| r.kind == kind)
+        .collect()
 }
 
 #[test]
@@ -62,7 +73,12 @@ fn recovers_the_known_calibration_lag_and_glitches() {
     assert!((cal.imu_lag_s - 0.03).abs() < 1e-12);
     // The gyro bias is R b_device in the body frame.
     let bias = cal.imu_to_body * vec3(&exp["gyro_bias_device"]);
-    assert!((fit.gyro_bias_body + bias).norm() < 0.002, "{} vs {}", fit.gyro_bias_body, -bias);
+    assert!(
+        (fit.gyro_bias_body + bias).norm() < 0.002,
+        "{} vs {}",
+        fit.gyro_bias_body,
+        -bias
+    );
 
     // 20 flipped Vicon rows, 2 held Vicon rows, 1 held IMU row, 3 rows lost to the lag.
     let glitch = repair(&rec, RepairKind::GroundTruthGlitch);
@@ -70,9 +86,15 @@ fn recovers_the_known_calibration_lag_and_glitches() {
     assert!((20..=24).contains(&glitch[0].samples), "{:?}", glitch[0]);
     let held: Vec<_> = repair(&rec, RepairKind::HeldSamples);
     assert_eq!(held.len(), 2);
-    assert!(held.iter().any(|r| r.file.ends_with("vi1.csv") && r.samples == 2));
-    assert!(held.iter().any(|r| r.file.ends_with("imu1.csv") && r.samples == 1));
-    assert!(repair(&rec, RepairKind::UnpairedByLag).iter().all(|r| r.samples == 3));
+    assert!(held
+        .iter()
+        .any(|r| r.file.ends_with("vi1.csv") && r.samples == 2));
+    assert!(held
+        .iter()
+        .any(|r| r.file.ends_with("imu1.csv") && r.samples == 1));
+    assert!(repair(&rec, RepairKind::UnpairedByLag)
+        .iter()
+        .all(|r| r.samples == 3));
     assert!(repair(&rec, RepairKind::MissingValues).is_empty());
 
     // Ground truth equals the generator's truth, glitches repaired.
@@ -85,16 +107,19 @@ fn recovers_the_known_calibration_lag_and_glitches() {
         let dw = (gt.angular_velocity[k] - vec3(&exp["check_world_angular_velocity"][j])).norm();
         // Near repaired samples (held rows 500-501, glitches 800-819) the poses are interpolated.
         let repaired = (495..506).contains(&k) || (795..825).contains(&k);
-        let tol = if repaired { 0.02 } else { 1e-3 };
-        assert!(dp < tol, "sample {k}: position off by {dp} m");
-        assert!(dq < 0.01, "sample {k}: orientation off by {dq} rad");
+        let (p_tol, q_tol) = if repaired { (0.02, 0.03) } else { (1e-3, 1e-3) };
+        assert!(dp < p_tol, "sample {k}: position off by {dp} m");
+        assert!(dq < q_tol, "sample {k}: orientation off by {dq} rad");
         // The first label is a one-sided difference (off by about |dω/dt| dt / 2).
         let w_tol = if k == 0 || repaired { 0.1 } else { 0.02 };
         assert!(dw < w_tol, "sample {k}: angular velocity off by {dw} rad/s");
     }
     let f = rec.mean_world_specific_force();
     let want = vec3(&exp["mean_world_specific_force"]);
-    assert!((f - want).norm() < 0.02, "mean world specific force {f} vs {want}");
+    assert!(
+        (f - want).norm() < 0.02,
+        "mean world specific force {f} vs {want}"
+    );
 }
 
 #[test]
@@ -102,12 +127,34 @@ fn labels_integrate_back_and_match_the_rotated_gyro() {
     let exp = expected();
     let rec = load(&imu_path(), None).unwrap();
     let gt = rec.ground_truth.as_ref().unwrap();
-    let p = integrate_velocity(&gt.velocity, 1.0 / RECORDING_RATE_HZ, gt.position[0], Integrator::Trapezoid);
-    let path: f64 = gt.position.iter().step_by(100).collect::<Vec<_>>().windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let p = integrate_velocity(
+        &gt.velocity,
+        1.0 / RECORDING_RATE_HZ,
+        gt.position[0],
+        Integrator::Trapezoid,
+    );
+    let path: f64 = gt
+        .position
+        .iter()
+        .step_by(100)
+        .collect::<Vec<_>>()
+        .windows(2)
+        .map(|w| (w[1] - w[0]).norm())
+        .sum();
     let want_path = exp["path_length_1s_m"].as_f64().unwrap();
-    assert!((path - want_path).abs() < 0.01 * want_path, "{path} vs {want_path}");
-    let max_err = p.iter().zip(&gt.position).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
-    assert!(max_err < 0.01 * path, "integrated velocity off by {max_err} m");
+    assert!(
+        (path - want_path).abs() < 0.01 * want_path,
+        "{path} vs {want_path}"
+    );
+    let max_err = p
+        .iter()
+        .zip(&gt.position)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        max_err < 0.01 * path,
+        "integrated velocity off by {max_err} m"
+    );
     // World-frame labels vs q * gyro: only noise (0.01 rad/s per axis) and bias remain.
     let mut res: Vec<f64> = gt
         .angular_velocity
@@ -116,7 +163,11 @@ fn labels_integrate_back_and_match_the_rotated_gyro() {
         .map(|(a, b)| (a - b).norm())
         .collect();
     res.sort_by(f64::total_cmp);
-    assert!(res[res.len() / 2] < 0.05, "median ω residual {}", res[res.len() / 2]);
+    assert!(
+        res[res.len() / 2] < 0.05,
+        "median ω residual {}",
+        res[res.len() / 2]
+    );
 }
 
 #[test]
@@ -129,7 +180,10 @@ fn device_source_is_the_heading_aligned_coremotion_attitude() {
     assert!(rec.orientation[0].angle_to(&gt.orientation[0]) < 1e-3);
     let drift = exp["device_heading_drift_rad_s"].as_f64().unwrap() * rec.duration_s();
     let end = rec.orientation[rec.len() - 1].angle_to(&gt.orientation[rec.len() - 1]);
-    assert!((end - drift).abs() < 2e-3, "end disagreement {end} rad, drift {drift} rad");
+    assert!(
+        (end - drift).abs() < 2e-3,
+        "end disagreement {end} rad, drift {drift} rad"
+    );
     let f = rec.mean_world_specific_force();
     assert!((f.z - 9.81).abs() < 0.05 && f.xy().norm() < 0.05, "{f}");
 }
@@ -184,17 +238,23 @@ fn err_text(imu: &Path) -> String {
 #[test]
 fn missing_columns_and_truncated_files_name_the_line() {
     let (_d, imu) = broken_copy("imu1.csv", |l| {
-        l[99] = l[99].rsplitn(2, ',').nth(1).unwrap().to_owned();
+        l[99] = l[99].rsplit_once(',').unwrap().0.to_owned();
     });
     let e = err_text(&imu);
-    assert!(e.contains("imu1.csv:100:") && e.contains("expected 16"), "{e}");
+    assert!(
+        e.contains("imu1.csv:100:") && e.contains("expected 16"),
+        "{e}"
+    );
 
     let (_d, imu) = broken_copy("vi1.csv", |l| {
         let last = l.len() - 1;
         l[last].truncate(20);
     });
     let e = err_text(&imu);
-    assert!(e.contains("vi1.csv:2000:") && e.contains("truncated"), "{e}");
+    assert!(
+        e.contains("vi1.csv:2000:") && e.contains("truncated"),
+        "{e}"
+    );
 
     let (_d, imu) = broken_copy("vi1.csv", |l| set_field(l, 10, 3, "abc"));
     let e = err_text(&imu);
@@ -219,7 +279,10 @@ fn short_nan_runs_are_repaired_and_long_ones_rejected() {
         }
     });
     let e = err_text(&imu);
-    assert!(e.contains("imu1.csv:301:") && e.contains("lines 301-340"), "{e}");
+    assert!(
+        e.contains("imu1.csv:301:") && e.contains("lines 301-340"),
+        "{e}"
+    );
 
     // Vicon may be repaired over longer runs (motion capture drops out), up to 2 s.
     let (_d, imu) = broken_copy("vi1.csv", |l| {
@@ -267,7 +330,10 @@ fn degenerate_input_is_an_error_not_a_panic() {
     let vi = imu.with_file_name("vi1.csv");
     let text = fs::read_to_string(&vi).unwrap();
     fs::write(&vi, text.lines().next().unwrap()).unwrap();
-    assert!(matches!(load(&imu, None), Err(Error::Core { .. } | Error::File { .. })));
+    assert!(matches!(
+        load(&imu, None),
+        Err(Error::Core { .. } | Error::File { .. })
+    ));
     let (_d, imu) = broken_copy("imu1.csv", |l| {
         let first = l[0].clone();
         l.iter_mut().for_each(|x| x.clone_from(&first));

@@ -59,7 +59,8 @@ fn median(mut x: Vec<f64>) -> f64 {
 
 #[test]
 fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
-    let Some(root) = shared_data_or_skip("every_real_oxiod_recording_calibrates_and_labels_correctly")
+    let Some(root) =
+        shared_data_or_skip("every_real_oxiod_recording_calibrates_and_labels_correctly")
     else {
         return;
     };
@@ -104,7 +105,11 @@ fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
             .zip(&rec.angular_rate_world)
             .map(|(a, b)| (a - b).norm())
             .collect();
-        let label_rms = (gt.angular_velocity.iter().map(|w| w.norm_squared()).sum::<f64>()
+        let label_rms = (gt
+            .angular_velocity
+            .iter()
+            .map(|w| w.norm_squared())
+            .sum::<f64>()
             / gt.len() as f64)
             .sqrt();
         let med = median(residual);
@@ -125,15 +130,28 @@ fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
                 "{name}: mean world specific force {f:?}"
             );
         }
-        assert!((150.0..=180.0).contains(&angle), "{name}: IMU-to-body angle {angle}");
-        assert!(fit.lag_samples.abs() <= 10, "{name}: lag {}", fit.lag_samples);
+        assert!(
+            (150.0..=180.0).contains(&angle),
+            "{name}: IMU-to-body angle {angle}"
+        );
+        assert!(
+            fit.lag_samples.abs() <= 10,
+            "{name}: lag {}",
+            fit.lag_samples
+        );
         assert!(fit.median_residual_rad_s < 0.3, "{name}: fit residual");
-        assert!(max_err < 0.01 * path, "{name}: integrated path off by {max_err} m of {path} m");
+        assert!(
+            max_err < 0.01 * path,
+            "{name}: integrated path off by {max_err} m of {path} m"
+        );
         assert!(
             (integrated_path - gt_path).abs() < 0.01 * gt_path,
             "{name}: path {integrated_path} vs {gt_path}"
         );
-        assert!(med < 0.3 && med < 0.35 * label_rms, "{name}: ω labels vs gyro {med} (rms {label_rms})");
+        assert!(
+            med < 0.3 && med < 0.35 * label_rms,
+            "{name}: ω labels vs gyro {med} (rms {label_rms})"
+        );
     }
 }
 
@@ -147,8 +165,15 @@ fn device_orientation_source_puts_gravity_on_z() {
         assert_eq!(rec.orientation_source, OrientationSource::Device);
         let f = rec.mean_world_specific_force();
         let horizontal = Vector3::new(f.x, f.y, 0.0).norm();
-        eprintln!("{}: device f=({:.3},{:.3},{:.3}) |h|={horizontal:.3}", rec.metadata.sequence, f.x, f.y, f.z);
-        assert!((f.z - G).abs() <= GRAVITY_TOLERANCE, "{}: {f:?}", rec.metadata.sequence);
+        eprintln!(
+            "{}: device f=({:.3},{:.3},{:.3}) |h|={horizontal:.3}",
+            rec.metadata.sequence, f.x, f.y, f.z
+        );
+        assert!(
+            (f.z - G).abs() <= GRAVITY_TOLERANCE,
+            "{}: {f:?}",
+            rec.metadata.sequence
+        );
         assert!(horizontal <= 0.45, "{}: {f:?}", rec.metadata.sequence);
     }
 }

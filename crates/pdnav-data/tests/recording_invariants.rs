@@ -37,8 +37,14 @@ fn metadata() -> Metadata {
 fn helix(n: usize, spin: f64) -> (Vec<f64>, GroundTruth) {
     let t = times(n);
     let (r, w, climb) = (2.0, 0.5, 0.1);
-    let p = t.iter().map(|&s| Vector3::new(r * (w * s).cos(), r * (w * s).sin(), climb * s)).collect();
-    let q = t.iter().map(|&s| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), spin * s)).collect();
+    let p = t
+        .iter()
+        .map(|&s| Vector3::new(r * (w * s).cos(), r * (w * s).sin(), climb * s))
+        .collect();
+    let q = t
+        .iter()
+        .map(|&s| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), spin * s))
+        .collect();
     (t.clone(), GroundTruth::from_poses(&t, p, q).unwrap())
 }
 
@@ -47,12 +53,14 @@ fn labels_follow_their_closed_forms() {
     let spin = 1.3;
     let (t, gt) = helix(500, spin);
     let (r, w, climb) = (2.0, 0.5, 0.1);
-    for i in 1..t.len() - 1 {
-        let s = t[i];
+    for (i, &s) in t.iter().enumerate().take(t.len() - 1).skip(1) {
         let v = Vector3::new(-r * w * (w * s).sin(), r * w * (w * s).cos(), climb);
         // Central difference: error (r w³ dt²) / 6 ≈ 4e-6.
         assert!((gt.velocity[i] - v).norm() < 1e-5, "velocity at {i}");
-        assert!((gt.angular_velocity[i] - Vector3::new(0.0, 0.0, spin)).norm() < 1e-9, "ω at {i}");
+        assert!(
+            (gt.angular_velocity[i] - Vector3::new(0.0, 0.0, spin)).norm() < 1e-9,
+            "ω at {i}"
+        );
     }
     // Path length of a helix: sqrt((r w)² + climb²) per second (chords: short by ~(w dt)² / 24).
     let want = ((r * w).powi(2) + climb * climb).sqrt() * (t[t.len() - 1] - t[0]);
@@ -67,7 +75,14 @@ fn world_frame_series_are_the_rotated_device_series() {
     let f = vec![Vector3::new(1.0, 0.0, 9.81); n];
     let w = vec![Vector3::new(0.0, 0.2, 0.0); n];
     let rec = Recording::from_device_frame(
-        t, f, w, q, OrientationSource::GroundTruth, None, metadata(), provenance(),
+        t,
+        f,
+        w,
+        q,
+        OrientationSource::GroundTruth,
+        None,
+        metadata(),
+        provenance(),
     )
     .unwrap();
     // A quarter turn about z takes device x to world y and device y to world -x.
@@ -97,12 +112,18 @@ fn invariants_are_checked() {
     let ok = vec![Vector3::z(); n];
     assert!(build(times(n), ok.clone(), None).is_ok());
     // Lengths.
-    assert!(matches!(build(times(n), ok[..n - 1].to_vec(), None), Err(Error::CoreValue(_) | Error::Invalid(_))));
+    assert!(matches!(
+        build(times(n), ok[..n - 1].to_vec(), None),
+        Err(Error::CoreValue(_) | Error::Invalid(_))
+    ));
     // Not 100 Hz.
     let mut t = times(n);
     t[5] += 0.003;
     let e = build(t, ok.clone(), None).unwrap_err().to_string();
-    assert!(e.contains("t[6] - t[5]") || e.contains("t[5] - t[4]"), "{e}");
+    assert!(
+        e.contains("t[6] - t[5]") || e.contains("t[5] - t[4]"),
+        "{e}"
+    );
     let t200: Vec<f64> = (0..n).map(|i| i as f64 * 0.005).collect();
     assert!(build(t200, ok.clone(), None).is_err());
     // Non-finite samples.
@@ -137,7 +158,14 @@ fn summary_has_what_inspect_reports() {
     assert!((s.rate_hz - 100.0).abs() < 1e-6 && (s.duration_s - 3.0).abs() < 1e-9);
     assert!((s.path_length_m.unwrap() - rec.path_length_m().unwrap()).abs() < 1e-12);
     let json = serde_json::to_value(&s).unwrap();
-    for key in ["samples", "rate_hz", "duration_s", "path_length_m", "mean_world_specific_force", "calibration"] {
+    for key in [
+        "samples",
+        "rate_hz",
+        "duration_s",
+        "path_length_m",
+        "mean_world_specific_force",
+        "calibration",
+    ] {
         assert!(json.get(key).is_some(), "summary JSON lacks {key}");
     }
     assert_eq!(json["orientation_source"], "ground-truth");

@@ -125,6 +125,15 @@ fn training_statistic_rejects_unusable_sets() {
     let mut windows = fixture_windows();
     assert!(Standardization::from_windows(&windows, &stft, 0.0).is_err());
     assert!(Standardization::from_windows(&windows, &stft, f32::NAN).is_err());
+    let mut short = windows[1].clone();
+    short.length = 50;
+    short.x.truncate(300);
+    short.y.as_mut().unwrap().truncate(300);
+    let mixed = [&windows[0], &short];
+    let err = Standardization::from_windows(mixed, &stft, 5.0)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("one length"), "{err}");
     windows[3].y = None;
     let err = Standardization::from_windows(&windows, &stft, 5.0)
         .unwrap_err()

@@ -4,6 +4,7 @@
 
 pub mod diffusion;
 pub mod loss;
+pub mod pedestrian_diffusion;
 pub mod spectra;
 pub mod text;
 pub mod unet;

@@ -1,15 +1,15 @@
 //! The text encoders behind `TextEncoder`, the "unknown" condition, the (B, 78, 512) context and the
-//! authors' prompt sentences.
+//! prompt sentences (built by `pdnav_data::prompt`).
 
 use std::path::{Path, PathBuf};
 
 use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams};
 use burn::prelude::*;
+use pdnav_data::prompt::{Profile, PromptTemplate};
 use pdnav_model::text::{
     conditioning_context, ClipActivation, ClipTextConfig, ClipTokenizer, EmbeddedTextConfig,
-    Profile, PromptTemplate, TextEncoder, TextEncoderConfig, UnknownCondition, CONTEXT_DIM,
-    CONTEXT_LENGTH,
+    TextEncoder, TextEncoderConfig, UnknownCondition, CONTEXT_DIM, CONTEXT_LENGTH,
 };
 
 fn tiny_checkpoint() -> PathBuf {
@@ -241,7 +241,7 @@ fn average_embedding_is_the_mean_of_the_training_contexts() {
     // 16 variants, more than one chunk of the averaging loop when repeated.
     let prompts: Vec<String> = std::iter::repeat_n(profile.training_variants(), 3)
         .flatten()
-        .map(|p| p.sentence(PromptTemplate::Train))
+        .map(|p| p.sentence(PromptTemplate::AuthorsTrain))
         .collect();
     assert_eq!(prompts.len(), 48);
     let avg = values(
@@ -267,56 +267,6 @@ fn average_embedding_is_the_mean_of_the_training_contexts() {
         .context::<String>(&encoder, &tok, &[], &device)
         .unwrap_err();
     assert!(err.to_string().contains("training prompt"), "{err}");
-}
-
-#[test]
-fn sentences_follow_the_authors_templates() {
-    let profile = Profile {
-        action: "walking".into(),
-        device: "asus4".into(),
-        mounted: "handheld".into(),
-        annotation: "ARCore".into(),
-        ..Profile::unknown()
-    };
-    assert_eq!(
-        profile.sentence(PromptTemplate::Test),
-        "This collected by unknown personnel doing walking with asus4 device mounted on handheld in unknown environment with ARCore annotation."
-    );
-    assert_eq!(
-        profile.sentence(PromptTemplate::Train),
-        "This collected by unknown person doing walking with asus4 device mounted on handheld in unknown environment with ARCore annotation."
-    );
-}
-
-#[test]
-fn training_variants_are_the_product_of_unknown_or_value() {
-    let profile = Profile {
-        action: "walking".into(),
-        device: "asus4".into(),
-        ..Profile::unknown()
-    };
-    let v = profile.training_variants();
-    // Attributes in name order (action before device), the first varying slowest.
-    let pairs: Vec<(&str, &str)> = v
-        .iter()
-        .map(|p| (p.action.as_str(), p.device.as_str()))
-        .collect();
-    assert_eq!(
-        pairs,
-        [
-            ("unknown", "unknown"),
-            ("unknown", "asus4"),
-            ("walking", "unknown"),
-            ("walking", "asus4")
-        ]
-    );
-    assert!(v
-        .iter()
-        .all(|p| p.person == "unknown" && p.mounted == "unknown"));
-    assert_eq!(
-        Profile::unknown().training_variants(),
-        vec![Profile::unknown()]
-    );
 }
 
 #[test]

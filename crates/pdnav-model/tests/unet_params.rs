@@ -74,7 +74,10 @@ fn named_configs_are_the_documented_ones() {
             config.attention_head_dim, expected.attention_head_dim,
             "{name}"
         );
-        assert_eq!(config.cross_attention_dim, 512, "{name}");
+        assert_eq!(
+            config.cross_attention_dim, expected.cross_attention_dim,
+            "{name}"
+        );
         assert_eq!(
             build(&config).num_params() as u64,
             entry["num_params"].as_u64().unwrap(),

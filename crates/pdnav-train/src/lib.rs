@@ -1,1 +1,27 @@
 //! pdnav-train: training, inference, evaluation and reports.
+//!
+//! * [`config`]: the run's TOML configuration; [`sources`] and [`samples`]: the data sets of a
+//!   run, their windows and seeded batches;
+//! * [`trainer`]: the training loop shared by the VAE pre-training ([`vae_task`]) and PD, with
+//!   its [`schedule`], [`ema`], [`checkpoint`]s and [`metrics_log`].
+
+pub mod atomic;
+pub mod checkpoint;
+pub mod config;
+pub mod ema;
+pub mod error;
+pub mod interrupt;
+pub mod metrics_log;
+pub mod model_config;
+pub mod pd_task;
+pub mod pipeline;
+pub mod report;
+pub mod samples;
+pub mod schedule;
+pub mod seed;
+pub mod sources;
+pub mod trainer;
+pub mod vae_task;
+pub mod weights;
+
+pub use error::{Error, Result};

@@ -25,6 +25,8 @@ enum Command {
     Model(cmd::model::Args),
     /// Benchmarks: milliseconds per window of one denoising pass.
     Bench(cmd::bench::Args),
+    /// Train the VAE or PD from a run configuration (TOML).
+    Train(cmd::train::Args),
 }
 
 fn main() {
@@ -36,9 +38,26 @@ fn main() {
         Command::Simulate(a) => cmd::simulate::run(a),
         Command::Model(a) => cmd::model::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Train(a) => cmd::train::run(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", error_message(&e));
         std::process::exit(1);
     }
+}
+
+/// The error and its causes on one line, skipping a cause whose text the message already holds
+/// (our I/O errors print the OS error themselves and also expose it as their source).
+fn error_message(e: &anyhow::Error) -> String {
+    let mut message = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !message.contains(&text) {
+            if !message.is_empty() {
+                message.push_str(": ");
+            }
+            message.push_str(&text);
+        }
+    }
+    message
 }

@@ -14,7 +14,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 pub(crate) const G_TO_M_S2: f64 = 9.81;
 
 /// Specific force (m/s², +g up at rest) from CoreMotion `gravity` and `userAcceleration` (g).
-pub(crate) fn specific_force(gravity: Vector3<f64>, user_acceleration: Vector3<f64>) -> Vector3<f64> {
+pub(crate) fn specific_force(
+    gravity: Vector3<f64>,
+    user_acceleration: Vector3<f64>,
+) -> Vector3<f64> {
     -(gravity + user_acceleration) * G_TO_M_S2
 }
 

@@ -199,7 +199,10 @@ mod tests {
         assert_eq!(detect(&r.join("eu/SEQ/mav0")).unwrap(), Format::Euroc);
         assert_eq!(detect(&r.join("ronin/a000_1")).unwrap(), Format::Ronin);
         assert_eq!(detect(&r.join("ridi/dan_bag1")).unwrap(), Format::Ridi);
-        assert_eq!(detect(&r.join("ridi/dan_bag1/processed")).unwrap(), Format::Ridi);
+        assert_eq!(
+            detect(&r.join("ridi/dan_bag1/processed")).unwrap(),
+            Format::Ridi
+        );
         assert_eq!(detect(&r.join("tlio/123")).unwrap(), Format::Tlio);
     }
 

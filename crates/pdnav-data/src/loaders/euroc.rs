@@ -53,7 +53,9 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
              mav0/state_groundtruth_estimate0/data.csv",
         )
     })?;
-    let source = options.orientation.unwrap_or(OrientationSource::GroundTruth);
+    let source = options
+        .orientation
+        .unwrap_or(OrientationSource::GroundTruth);
     if source == OrientationSource::Device {
         return Err(Error::Unsupported(format!(
             "{}: EuRoC has no device orientation (no phone fusion); use the ground-truth source",
@@ -65,9 +67,14 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let mut repairs = Vec::new();
 
     let imu = Stream::read(&imu_path, IMU_COLUMNS, MAX_IMU_GAP_S, &mut repairs)?;
-    let gyro: Vec<_> = (0..imu.table.rows()).map(|i| vec3(imu.table.row(i), 1)).collect();
-    let accel: Vec<_> = (0..imu.table.rows()).map(|i| vec3(imu.table.row(i), 4)).collect();
-    let (t100, series) = to_recording_rate(&imu_path, &imu.t, &[&accel, &gyro], imu.rate_hz, imu.factor)?;
+    let gyro: Vec<_> = (0..imu.table.rows())
+        .map(|i| vec3(imu.table.row(i), 1))
+        .collect();
+    let accel: Vec<_> = (0..imu.table.rows())
+        .map(|i| vec3(imu.table.row(i), 4))
+        .collect();
+    let (t100, series) =
+        to_recording_rate(&imu_path, &imu.t, &[&accel, &gyro], imu.rate_hz, imu.factor)?;
 
     let gt = Stream::read(&gt_path, GT_COLUMNS, MAX_GT_GAP_S, &mut repairs)?;
     let (gt_t0, gt_t1) = (gt.t[0], gt.t[gt.t.len() - 1]);
@@ -125,7 +132,12 @@ struct Stream {
 }
 
 impl Stream {
-    fn read(path: &Path, columns: usize, max_gap_s: f64, repairs: &mut Vec<Repair>) -> Result<Stream> {
+    fn read(
+        path: &Path,
+        columns: usize,
+        max_gap_s: f64,
+        repairs: &mut Vec<Repair>,
+    ) -> Result<Stream> {
         let mut table = read_table(path, columns)?;
         if let Some(i) = (0..table.rows()).find(|&i| table.row(i)[0].is_nan()) {
             return Err(Error::parse(path, table.lines[i], "missing timestamp"));
@@ -137,7 +149,9 @@ impl Stream {
         if table.rows() < 2 {
             return Err(Error::file(path, "fewer than two complete rows"));
         }
-        let t: Vec<f64> = (0..table.rows()).map(|i| table.row(i)[0] * NS_TO_S).collect();
+        let t: Vec<f64> = (0..table.rows())
+            .map(|i| table.row(i)[0] * NS_TO_S)
+            .collect();
         check_increasing(path, &t, &table.lines)?;
         let (rate_hz, factor) = nominal_rate(path, &t)?;
         repairs.extend(check_gaps(path, &t, &table.lines, rate_hz, max_gap_s)?);
@@ -153,7 +167,9 @@ impl Stream {
 /// Ground-truth poses on the times `t` (within the file's span), with labels.
 fn ground_truth(gt: &Stream, t: &[f64]) -> Result<GroundTruth> {
     let path = &gt.table.path;
-    let position: Vec<_> = (0..gt.table.rows()).map(|i| vec3(gt.table.row(i), 1)).collect();
+    let position: Vec<_> = (0..gt.table.rows())
+        .map(|i| vec3(gt.table.row(i), 1))
+        .collect();
     let orientation = (0..gt.table.rows())
         .map(|i| {
             let r = gt.table.row(i);
@@ -210,13 +226,27 @@ mod tests {
         let Some(root) = shared_data_or_skip("real_euroc_ground_truth_is_in_the_imu_frame") else {
             return;
         };
-        let rec = load(&root.join("euroc").join("V1_02_medium"), &LoadOptions::default()).unwrap();
+        let rec = load(
+            &root.join("euroc").join("V1_02_medium"),
+            &LoadOptions::default(),
+        )
+        .unwrap();
         let gt = rec.ground_truth.as_ref().unwrap();
         let w_body = imu_to_body::body_rate(&gt.orientation, &rec.t).unwrap();
         let n = rec.len();
-        let fit = imu_to_body::estimate(&w_body, &rec.angular_rate_device, &vec![false; n], &vec![false; n], 5)
-            .unwrap();
+        let fit = imu_to_body::estimate(
+            &w_body,
+            &rec.angular_rate_device,
+            &vec![false; n],
+            &vec![false; n],
+            5,
+        )
+        .unwrap();
         assert_eq!(fit.lag, 0);
-        assert!(fit.rotation.angle().to_degrees() < 1.0, "{}", fit.rotation.angle().to_degrees());
+        assert!(
+            fit.rotation.angle().to_degrees() < 1.0,
+            "{}",
+            fit.rotation.angle().to_degrees()
+        );
     }
 }

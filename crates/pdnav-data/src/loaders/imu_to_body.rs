@@ -58,16 +58,16 @@ pub(crate) fn estimate(
         let pairs: Vec<usize> = (0..body_rate.len())
             .filter(|&i| {
                 let j = i as i64 + lag;
-                j >= 0
-                    && (j as usize) < gyro.len()
-                    && !exclude_gt[i]
-                    && !exclude_imu[j as usize]
+                j >= 0 && (j as usize) < gyro.len() && !exclude_gt[i] && !exclude_imu[j as usize]
             })
             .collect();
         if pairs.len() < MIN_FIT_SAMPLES {
             continue;
         }
-        let imu: Vec<Vector3<f64>> = pairs.iter().map(|&i| gyro[(i as i64 + lag) as usize]).collect();
+        let imu: Vec<Vector3<f64>> = pairs
+            .iter()
+            .map(|&i| gyro[(i as i64 + lag) as usize])
+            .collect();
         let body: Vec<Vector3<f64>> = pairs.iter().map(|&i| body_rate[i]).collect();
         let fit = umeyama(&imu, &body, false)?;
         let mut residual: Vec<f64> = imu
@@ -99,7 +99,8 @@ pub(crate) fn estimate(
 pub(crate) fn flag_fast_steps(rate: &[Vector3<f64>], max_rate: f64, dilation: usize) -> Vec<bool> {
     let mut flags = vec![false; rate.len()];
     for (i, w) in rate.iter().enumerate() {
-        if !(w.norm() <= max_rate) {
+        // NaN counts as fast: it is no evidence of a good sample.
+        if w.norm().is_nan() || w.norm() > max_rate {
             let lo = i.saturating_sub(dilation);
             let hi = (i + dilation + 1).min(rate.len());
             flags[lo..hi].fill(true);
@@ -133,7 +134,12 @@ mod tests {
         // Ground-truth orientations from the body rate, then differentiated back.
         let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
         let w_body: Vec<_> = t.iter().map(|&s| rate(s)).collect();
-        let mut q = integrate_angular_velocity(&w_body, dt, UnitQuaternion::identity(), AngularVelocityFrame::Body);
+        let mut q = integrate_angular_velocity(
+            &w_body,
+            dt,
+            UnitQuaternion::identity(),
+            AngularVelocityFrame::Body,
+        );
         // Glitches: 20 samples flipped by half a turn.
         let flip = UnitQuaternion::from_scaled_axis(Vector3::new(3.1, 0.0, 0.0));
         for qi in &mut q[1000..1020] {

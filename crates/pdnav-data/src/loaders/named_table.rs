@@ -33,7 +33,11 @@ impl Header {
     /// The index of whichever of `aliases` the header has: `None` if it has none of them, an error
     /// if it has more than one (the file would be ambiguous).
     pub fn find_one(&self, aliases: &[&str]) -> Result<Option<usize>> {
-        let found: Vec<&str> = aliases.iter().copied().filter(|a| self.index(a).is_some()).collect();
+        let found: Vec<&str> = aliases
+            .iter()
+            .copied()
+            .filter(|a| self.index(a).is_some())
+            .collect();
         match found.as_slice() {
             [] => Ok(None),
             [one] => Ok(self.index(one)),
@@ -55,7 +59,10 @@ impl Header {
         Error::parse(
             &self.path,
             1,
-            format!("no {wanted} in the header (columns: {})", self.names.join(",")),
+            format!(
+                "no {wanted} in the header (columns: {})",
+                self.names.join(",")
+            ),
         )
     }
 }
@@ -109,7 +116,10 @@ pub(crate) fn read_named_table(
         .map(str::to_owned)
         .collect();
     if names.iter().all(String::is_empty) {
-        return Err(Error::file(path, "empty file: no header line naming the columns"));
+        return Err(Error::file(
+            path,
+            "empty file: no header line naming the columns",
+        ));
     }
     let header = Header {
         path: path.to_path_buf(),
@@ -131,7 +141,9 @@ pub(crate) fn read_named_table(
             Ok(true) => {}
             Ok(false) => break,
             Err(e) => {
-                let line = e.position().map(|p| lines.line_at(&bytes, p.byte() as usize));
+                let line = e
+                    .position()
+                    .map(|p| lines.line_at(&bytes, p.byte() as usize));
                 return Err(csv_error(path, e, line));
             }
         }
@@ -168,11 +180,16 @@ impl LineCounter {
     /// include the blank lines skipped before the record).
     fn line_at(&mut self, bytes: &[u8], byte: usize) -> usize {
         let skip = bytes.get(byte..).map_or(0, |rest| {
-            rest.iter().take_while(|b| matches!(b, b'\n' | b'\r')).count()
+            rest.iter()
+                .take_while(|b| matches!(b, b'\n' | b'\r'))
+                .count()
         });
         let end = (byte + skip).min(bytes.len());
         if end > self.byte {
-            self.line += bytes[self.byte..end].iter().filter(|b| **b == b'\n').count();
+            self.line += bytes[self.byte..end]
+                .iter()
+                .filter(|b| **b == b'\n')
+                .count();
             self.byte = end;
         }
         self.line + 1
@@ -244,16 +261,27 @@ mod tests {
     #[test]
     fn errors_name_file_line_and_column() {
         let f = write("a,b\n1,2\n3\n");
-        let e = read_named_table(f.path(), pick(&["a", "b"])).unwrap_err().to_string();
+        let e = read_named_table(f.path(), pick(&["a", "b"]))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(":3:") && e.contains("truncated"), "{e}");
         let f = write("a,b\n1,2\n3,oops\n");
-        let e = read_named_table(f.path(), pick(&["a", "b"])).unwrap_err().to_string();
+        let e = read_named_table(f.path(), pick(&["a", "b"]))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(":3:") && e.contains("\"b\""), "{e}");
         let f = write("a,b\n1,2\n");
-        let e = read_named_table(f.path(), pick(&["a", "c"])).unwrap_err().to_string();
-        assert!(e.contains(":1:") && e.contains("\"c\"") && e.contains("columns: a,b"), "{e}");
+        let e = read_named_table(f.path(), pick(&["a", "c"]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(":1:") && e.contains("\"c\"") && e.contains("columns: a,b"),
+            "{e}"
+        );
         let f = write("a,b\n");
-        let e = read_named_table(f.path(), pick(&["a"])).unwrap_err().to_string();
+        let e = read_named_table(f.path(), pick(&["a"]))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no data rows"), "{e}");
         let f = write("");
         assert!(read_named_table(f.path(), pick(&["a"])).is_err());
@@ -268,6 +296,9 @@ mod tests {
         assert_eq!(h.find_one(&["gyro_x"]).unwrap(), None);
         assert_eq!(h.find_one(&["t", "time"]).unwrap(), Some(0));
         let e = h.find_one(&["acc_x", "accel_x"]).unwrap_err().to_string();
-        assert!(e.contains("x.csv:1:") && e.contains("acc_x, accel_x"), "{e}");
+        assert!(
+            e.contains("x.csv:1:") && e.contains("acc_x, accel_x"),
+            "{e}"
+        );
     }
 }

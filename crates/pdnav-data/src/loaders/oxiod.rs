@@ -14,8 +14,10 @@
 //!    ([`super::imu_to_body`]), excluding samples near steps faster than
 //!    [`VICON_GLITCH_RATE_RAD_S`]; then the glitches are found with the calibrated gyro
 //!    ([`super::glitch`]) and the fit is repeated without them.
-//! 5. Re-pairs the streams by the lag, replaces glitched Vicon poses by interpolation, and builds
-//!    the ground truth `q_vicon · R_imu→body` with its labels.
+//! 5. Re-pairs the streams by the lag, repairs the glitched (and missing or held) Vicon poses
+//!    (positions by linear interpolation, orientations along the calibrated gyro between the good
+//!    neighbours, [`super::glitch::bridge`]), and builds the ground truth `q_vicon · R_imu→body`
+//!    with its labels.
 //! 6. The `device` orientation is the CoreMotion attitude turned about z so that its heading
 //!    matches the ground truth at the first good sample; `ground-truth` (the default, as in the
 //!    authors' code) is the calibrated Vicon orientation.
@@ -107,14 +109,27 @@ pub fn load_pair(imu_path: &Path, vi_path: &Path, options: &LoadOptions) -> Resu
 
     // Calibration, pass 1: keep the neighbourhoods of impossible Vicon steps out of the fit.
     let body_rate = imu_to_body::body_rate(&vicon.q, &t).in_file(vi_path)?;
-    let mut exclude = imu_to_body::flag_fast_steps(&body_rate, VICON_GLITCH_RATE_RAD_S, GLITCH_DILATION);
-    exclude.iter_mut().zip(&vicon.repaired).for_each(|(e, r)| *e |= r);
+    let mut exclude =
+        imu_to_body::flag_fast_steps(&body_rate, VICON_GLITCH_RATE_RAD_S, GLITCH_DILATION);
+    exclude
+        .iter_mut()
+        .zip(&vicon.repaired)
+        .for_each(|(e, r)| *e |= r);
     let start = exclude.iter().position(|e| !e).ok_or_else(|| {
-        Error::file(vi_path, "every Vicon sample is suspect; nothing to calibrate on")
+        Error::file(
+            vi_path,
+            "every Vicon sample is suspect; nothing to calibrate on",
+        )
     })?;
     let fit = |exclude: &[bool]| {
-        imu_to_body::estimate(&body_rate, &imu_data.gyro, exclude, &imu_data.repaired, MAX_LAG_SAMPLES)
-            .in_file(vi_path)
+        imu_to_body::estimate(
+            &body_rate,
+            &imu_data.gyro,
+            exclude,
+            &imu_data.repaired,
+            MAX_LAG_SAMPLES,
+        )
+        .in_file(vi_path)
     };
     let mut cal = fit(&exclude)?;
     // Pass 2: with the gyro calibrated, find the glitches themselves and fit again without them.
@@ -136,15 +151,31 @@ pub fn load_pair(imu_path: &Path, vi_path: &Path, options: &LoadOptions) -> Resu
     }
     check_calibration(vi_path, &cal, &glitches)?;
 
-    // Re-pair by the lag and repair the glitched poses.
+    // Re-pair by the lag and repair the glitched (and the missing or held) poses: positions
+    // linearly, orientations along the calibrated gyro.
     let m = pairing.len;
     let tk: Vec<f64> = (0..m).map(|k| t[pairing.imu_row(k)]).collect();
     let lines: Vec<usize> = (0..m).map(|k| vi.lines[pairing.gt_row(k)]).collect();
-    check_runs(vi_path, "glitched Vicon poses", &tk, &lines, &glitches, MAX_GT_REPAIR_S)?;
+    let bridged: Vec<bool> = (0..m)
+        .map(|k| glitches[k] || vicon.repaired[pairing.gt_row(k)])
+        .collect();
+    check_runs(
+        vi_path,
+        "glitched or missing Vicon poses",
+        &tk,
+        &lines,
+        &bridged,
+        MAX_GT_REPAIR_S,
+    )?;
     let mut position: Vec<Vector3<f64>> = (0..m).map(|k| vicon.p[pairing.gt_row(k)]).collect();
     let mut body: Vec<UnitQuaternion<f64>> = (0..m).map(|k| vicon.q[pairing.gt_row(k)]).collect();
-    fill_vec3(&tk, &mut position, &glitches).in_file(vi_path)?;
-    fill_quat(&tk, &mut body, &glitches).in_file(vi_path)?;
+    fill_vec3(&tk, &mut position, &bridged).in_file(vi_path)?;
+    glitch::bridge(
+        &tk,
+        &mut body,
+        &bridged,
+        &predicted_body_rate(&imu_data, &cal, &pairing),
+    );
     repairs.extend(record(RepairKind::GroundTruthGlitch, vi_path, &glitches));
     if cal.lag != 0 {
         // Each file loses |lag| rows at one end: the IMU at the start (lag > 0) or the end.
@@ -162,8 +193,15 @@ pub fn load_pair(imu_path: &Path, vi_path: &Path, options: &LoadOptions) -> Resu
     let ground_truth = GroundTruth::from_poses(&tk, position, gt_orientation).in_file(vi_path)?;
 
     let first_good = glitches.iter().position(|g| !g).unwrap_or(0);
-    let device_orientation = device_orientation(&imu_data.attitude, &pairing, &ground_truth.orientation, first_good);
-    let source = options.orientation.unwrap_or(OrientationSource::GroundTruth);
+    let device_orientation = device_orientation(
+        &imu_data.attitude,
+        &pairing,
+        &ground_truth.orientation,
+        first_good,
+    );
+    let source = options
+        .orientation
+        .unwrap_or(OrientationSource::GroundTruth);
     let orientation = match source {
         OrientationSource::GroundTruth => ground_truth.orientation.clone(),
         OrientationSource::Device => device_orientation,
@@ -228,13 +266,14 @@ fn match_lengths(imu: &mut Table, vi: &mut Table, repairs: &mut Vec<Repair>) -> 
 
 /// Rows that repeat the previous complete row exactly in `columns` (a held sample).
 fn held_rows(table: &Table, columns: std::ops::Range<usize>) -> Vec<bool> {
-    let mut held = vec![false; table.rows()];
-    for i in 1..table.rows() {
-        held[i] = table.complete[i]
-            && table.complete[i - 1]
-            && table.row(i)[columns.clone()] == table.row(i - 1)[columns.clone()];
-    }
-    held
+    (0..table.rows())
+        .map(|i| {
+            i > 0
+                && table.complete[i]
+                && table.complete[i - 1]
+                && table.row(i)[columns.clone()] == table.row(i - 1)[columns.clone()]
+        })
+        .collect()
 }
 
 /// Flags missing and held rows, checks their runs and records the repairs; returns the flags.
@@ -248,7 +287,14 @@ fn flag_rows(
     let missing: Vec<bool> = table.complete.iter().map(|c| !c).collect();
     let held = held_rows(table, held_columns);
     let flagged: Vec<bool> = missing.iter().zip(&held).map(|(a, b)| *a || *b).collect();
-    check_runs(&table.path, "missing or repeated samples", t, &table.lines, &flagged, max_s)?;
+    check_runs(
+        &table.path,
+        "missing or repeated samples",
+        t,
+        &table.lines,
+        &flagged,
+        max_s,
+    )?;
     repairs.extend(record(RepairKind::MissingValues, &table.path, &missing));
     repairs.extend(record(RepairKind::HeldSamples, &table.path, &held));
     Ok(flagged)
@@ -270,17 +316,28 @@ impl ImuData {
     fn read(table: &Table, t: &[f64], repairs: &mut Vec<Repair>) -> Result<ImuData> {
         let repaired = flag_rows(table, t, 1..IMU_COLUMNS, MAX_IMU_REPAIR_S, repairs)?;
         let n = table.rows();
-        let (mut f, mut w, mut att) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-        for i in 0..n {
+        let (mut f, mut w, mut att) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        for (i, &skip) in repaired.iter().enumerate() {
             let r = table.row(i);
-            if repaired[i] {
+            if skip {
                 f.push(Vector3::zeros());
                 w.push(Vector3::zeros());
                 att.push(UnitQuaternion::identity());
             } else {
-                f.push(coremotion::specific_force(vec3(r, GRAVITY), vec3(r, USER_ACC)));
+                f.push(coremotion::specific_force(
+                    vec3(r, GRAVITY),
+                    vec3(r, USER_ACC),
+                ));
                 w.push(vec3(r, GYRO));
-                att.push(coremotion::attitude(r[ATTITUDE], r[ATTITUDE + 1], r[ATTITUDE + 2]));
+                att.push(coremotion::attitude(
+                    r[ATTITUDE],
+                    r[ATTITUDE + 1],
+                    r[ATTITUDE + 2],
+                ));
             }
         }
         fill_vec3(t, &mut f, &repaired).in_file(&table.path)?;
@@ -308,16 +365,25 @@ impl Vicon {
         let repaired = flag_rows(table, t, POSITION..VI_COLUMNS, MAX_GT_REPAIR_S, repairs)?;
         let n = table.rows();
         let (mut p, mut q) = (Vec::with_capacity(n), Vec::with_capacity(n));
-        for i in 0..n {
+        for (i, &skip) in repaired.iter().enumerate() {
             let r = table.row(i);
-            if repaired[i] {
+            if skip {
                 p.push(Vector3::zeros());
                 q.push(UnitQuaternion::identity());
             } else {
                 p.push(vec3(r, POSITION));
-                let raw = [r[ROTATION], r[ROTATION + 1], r[ROTATION + 2], r[ROTATION + 3]];
+                let raw = [
+                    r[ROTATION],
+                    r[ROTATION + 1],
+                    r[ROTATION + 2],
+                    r[ROTATION + 3],
+                ];
                 q.push(parse_quat(raw, QuatOrder::Xyzw).map_err(|e| {
-                    Error::parse(&table.path, table.lines[i], format!("rotation x,y,z,w: {e}"))
+                    Error::parse(
+                        &table.path,
+                        table.lines[i],
+                        format!("rotation x,y,z,w: {e}"),
+                    )
                 })?);
             }
         }
@@ -368,11 +434,18 @@ fn find_glitches(
     let tk: Vec<f64> = (0..m).map(|k| t[pairing.gt_row(k)]).collect();
     let q: Vec<_> = (0..m).map(|k| vicon.q[pairing.gt_row(k)]).collect();
     let p: Vec<_> = (0..m).map(|k| vicon.p[pairing.gt_row(k)]).collect();
-    let predicted: Vec<_> = (0..m)
-        .map(|k| cal.rotation * imu.gyro[pairing.imu_row(k)] + cal.bias_body)
-        .collect();
-    let start = start_gt_row.saturating_sub(pairing.first_gt).min(m.saturating_sub(1));
+    let predicted = predicted_body_rate(imu, cal, pairing);
+    let start = start_gt_row
+        .saturating_sub(pairing.first_gt)
+        .min(m.saturating_sub(1));
     glitch::detect(&tk, &q, &p, &predicted, start)
+}
+
+/// The body rate the calibrated gyro predicts at every recording sample: `R ω_imu + b`.
+fn predicted_body_rate(imu: &ImuData, cal: &ImuToBody, pairing: &Pairing) -> Vec<Vector3<f64>> {
+    (0..pairing.len)
+        .map(|k| cal.rotation * imu.gyro[pairing.imu_row(k)] + cal.bias_body)
+        .collect()
 }
 
 fn check_calibration(vi_path: &Path, cal: &ImuToBody, glitches: &[bool]) -> Result<()> {
@@ -413,7 +486,9 @@ fn device_orientation(
     gt: &[UnitQuaternion<f64>],
     k0: usize,
 ) -> Vec<UnitQuaternion<f64>> {
-    let paired: Vec<_> = (0..pairing.len).map(|k| attitude[pairing.imu_row(k)]).collect();
+    let paired: Vec<_> = (0..pairing.len)
+        .map(|k| attitude[pairing.imu_row(k)])
+        .collect();
     align_heading(&paired, &(gt[k0] * paired[k0].inverse()))
 }
 
@@ -438,7 +513,17 @@ pub fn metadata_from_path(imu: &Path) -> Metadata {
         environment: None,
         annotation: Some("VICON".into()),
     };
-    let known = ["handbag", "handheld", "pocket", "trolley", "running", "slow walking", "multi users", "multi devices", "large scale"];
+    let known = [
+        "handbag",
+        "handheld",
+        "pocket",
+        "trolley",
+        "running",
+        "slow walking",
+        "multi users",
+        "multi devices",
+        "large scale",
+    ];
     let Some(at) = parts.iter().rposition(|p| known.contains(&p.as_str())) else {
         meta.sequence = sequence_name(&parts);
         return meta;
@@ -501,8 +586,14 @@ mod tests {
     #[test]
     fn pairing_drops_the_rows_without_a_partner() {
         let p = Pairing::new(10, 3);
-        assert_eq!((p.len, p.gt_row(0), p.imu_row(0), p.imu_row(p.len - 1)), (7, 0, 3, 9));
+        assert_eq!(
+            (p.len, p.gt_row(0), p.imu_row(0), p.imu_row(p.len - 1)),
+            (7, 0, 3, 9)
+        );
         let p = Pairing::new(10, -2);
-        assert_eq!((p.len, p.gt_row(0), p.imu_row(0), p.gt_row(p.len - 1)), (8, 2, 0, 9));
+        assert_eq!(
+            (p.len, p.gt_row(0), p.imu_row(0), p.gt_row(p.len - 1)),
+            (8, 2, 0, 9)
+        );
     }
 }

@@ -50,14 +50,18 @@ pub const ACC_COLUMNS: [[&str; 3]; 3] = [
     ["accel_x", "accel_y", "accel_z"],
     ["acce_x", "acce_y", "acce_z"],
 ];
-pub const GYRO_COLUMNS: [[&str; 3]; 2] = [["gyro_x", "gyro_y", "gyro_z"], ["gyr_x", "gyr_y", "gyr_z"]];
+pub const GYRO_COLUMNS: [[&str; 3]; 2] =
+    [["gyro_x", "gyro_y", "gyro_z"], ["gyr_x", "gyr_y", "gyr_z"]];
 /// Orientation components, named w, x, y, z in each set.
 pub const QUAT_COLUMNS: [[&str; 4]; 3] = [
     ["qw", "qx", "qy", "qz"],
     ["quat_w", "quat_x", "quat_y", "quat_z"],
     ["ori_w", "ori_x", "ori_y", "ori_z"],
 ];
-pub const POS_COLUMNS: [[&str; 3]; 2] = [["pos_x", "pos_y", "pos_z"], ["gt_pos_x", "gt_pos_y", "gt_pos_z"]];
+pub const POS_COLUMNS: [[&str; 3]; 2] = [
+    ["pos_x", "pos_y", "pos_z"],
+    ["gt_pos_x", "gt_pos_y", "gt_pos_z"],
+];
 /// Longest run of missing rows (or gap in the timestamps) bridged by interpolation (s).
 pub const MAX_GAP_S: f64 = 0.2;
 /// Plausible mean |accelerometer| (m/s²): outside it the unit is not m/s².
@@ -92,9 +96,21 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         pos: false,
     };
     let table = read_named_table(path, |h| select(h, &mut layout))?;
-    let t: Vec<f64> = table.column(T).iter().map(|v| v * layout.time_scale).collect();
+    let t: Vec<f64> = table
+        .column(T)
+        .iter()
+        .map(|v| v * layout.time_scale)
+        .collect();
     let mut repairs = Vec::new();
-    let stream = Stream::new(path, &t, &table.lines, RowNames::Lines, &table.complete, MAX_GAP_S, &mut repairs)?;
+    let stream = Stream::new(
+        path,
+        &t,
+        &table.lines,
+        RowNames::Lines,
+        &table.complete,
+        MAX_GAP_S,
+        &mut repairs,
+    )?;
     let vectors = |at: usize| -> Vec<Vector3<f64>> {
         stream.kept.iter().map(|&i| vec3(&table, i, at)).collect()
     };
@@ -166,8 +182,12 @@ fn select(h: &Header, layout: &mut Layout) -> Result<Vec<usize>> {
         .find(|(n, _)| h.index(n) == Some(time))
         .map_or(1.0, |(_, s)| *s);
     let mut picked = vec![time];
-    picked.extend(vector_columns(h, &ACC_COLUMNS)?.ok_or_else(|| h.missing(&first_names(&ACC_COLUMNS)))?);
-    picked.extend(vector_columns(h, &GYRO_COLUMNS)?.ok_or_else(|| h.missing(&first_names(&GYRO_COLUMNS)))?);
+    picked.extend(
+        vector_columns(h, &ACC_COLUMNS)?.ok_or_else(|| h.missing(&first_names(&ACC_COLUMNS)))?,
+    );
+    picked.extend(
+        vector_columns(h, &GYRO_COLUMNS)?.ok_or_else(|| h.missing(&first_names(&GYRO_COLUMNS)))?,
+    );
     if let Some(q) = vector_columns(h, &QUAT_COLUMNS)? {
         layout.quat = true;
         picked.extend(q);
@@ -185,7 +205,10 @@ fn first_names<const N: usize>(sets: &[[&'static str; N]]) -> Vec<&'static str> 
 
 /// The columns of whichever name set of one quantity the header has: `None` when it has no
 /// column of any set, an error when a set is incomplete or two sets are present.
-fn vector_columns<const N: usize>(h: &Header, sets: &[[&'static str; N]]) -> Result<Option<[usize; N]>> {
+fn vector_columns<const N: usize>(
+    h: &Header,
+    sets: &[[&'static str; N]],
+) -> Result<Option<[usize; N]>> {
     let present: Vec<&[&str; N]> = sets
         .iter()
         .filter(|set| set.iter().any(|n| h.index(n).is_some()))

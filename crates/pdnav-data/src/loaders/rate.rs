@@ -55,8 +55,8 @@ pub(crate) fn check_increasing(file: &Path, t: &[f64], lines: &[usize]) -> Resul
 
 /// The nominal rate of a stream (an integer multiple of 100 Hz) and its decimation factor.
 pub(crate) fn nominal_rate(file: &Path, t: &[f64]) -> Result<(f64, usize)> {
-    let dt = median_interval(t)
-        .ok_or_else(|| Error::file(file, "fewer than two samples, no rate"))?;
+    let dt =
+        median_interval(t).ok_or_else(|| Error::file(file, "fewer than two samples, no rate"))?;
     let measured = 1.0 / dt;
     let factor = (measured / RECORDING_RATE_HZ).round() as usize;
     let nominal = factor as f64 * RECORDING_RATE_HZ;
@@ -109,15 +109,18 @@ pub(crate) fn check_gaps(
     }))
 }
 
+/// Series at the recording rate: the 100 Hz times and one vector series per input.
+pub(crate) type AtRecordingRate = (Vec<f64>, Vec<Vec<Vector3<f64>>>);
+
 /// Interpolates the `series` (all sampled at `t`) onto an exact grid at `nominal_hz` and
-/// decimates them by `factor` to the recording rate. Returns the 100 Hz times and series.
+/// decimates them by `factor` to the recording rate.
 pub(crate) fn to_recording_rate(
     file: &Path,
     t: &[f64],
     series: &[&[Vector3<f64>]],
     nominal_hz: f64,
     factor: usize,
-) -> Result<(Vec<f64>, Vec<Vec<Vector3<f64>>>)> {
+) -> Result<AtRecordingRate> {
     let (Some(&t0), Some(&t1)) = (t.first(), t.last()) else {
         return Err(Error::file(file, "no samples"));
     };
@@ -149,7 +152,9 @@ mod tests {
         t.drain(100..103);
         let r = check_gaps(p, &t, &lines, 200.0, 0.1).unwrap().unwrap();
         assert_eq!((r.samples, r.longest_run), (3, 3));
-        let e = check_gaps(p, &t, &lines, 200.0, 0.01).unwrap_err().to_string();
+        let e = check_gaps(p, &t, &lines, 200.0, 0.01)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("imu.csv:102:"), "{e}");
         let mut u = t.clone();
         u.swap(10, 11);
@@ -166,7 +171,10 @@ mod tests {
             .map(|i| i as f64 * 0.005 + 1e-4 * ((i * 7) % 5) as f64)
             .collect();
         let w = 2.0 * std::f64::consts::PI * 2.0;
-        let x: Vec<_> = t.iter().map(|&s| Vector3::new((w * s).sin(), 1.0, s)).collect();
+        let x: Vec<_> = t
+            .iter()
+            .map(|&s| Vector3::new((w * s).sin(), 1.0, s))
+            .collect();
         let (t100, out) = to_recording_rate(Path::new("x"), &t, &[&x], 200.0, 2).unwrap();
         assert_relative_eq!(t100[1] - t100[0], 0.01, epsilon = 1e-12);
         for (k, s) in t100.iter().enumerate().skip(30).take(t100.len() - 60) {

@@ -85,7 +85,11 @@ pub(crate) fn fill_vec3(
         return Ok(());
     };
     let good: Vec<_> = good_indices(flagged).map(|i| x[i]).collect();
-    let filled = resample_linear(&good_t, &good, &targets.iter().map(|(_, s)| *s).collect::<Vec<_>>())?;
+    let filled = resample_linear(
+        &good_t,
+        &good,
+        &targets.iter().map(|(_, s)| *s).collect::<Vec<_>>(),
+    )?;
     for ((i, _), v) in targets.iter().zip(filled) {
         x[*i] = v;
     }
@@ -102,7 +106,11 @@ pub(crate) fn fill_quat(
         return Ok(());
     };
     let good: Vec<_> = good_indices(flagged).map(|i| q[i]).collect();
-    let filled = resample_slerp(&good_t, &good, &targets.iter().map(|(_, s)| *s).collect::<Vec<_>>())?;
+    let filled = resample_slerp(
+        &good_t,
+        &good,
+        &targets.iter().map(|(_, s)| *s).collect::<Vec<_>>(),
+    )?;
     for ((i, _), v) in targets.iter().zip(filled) {
         q[*i] = v;
     }
@@ -110,7 +118,11 @@ pub(crate) fn fill_quat(
 }
 
 fn good_indices(flagged: &[bool]) -> impl Iterator<Item = usize> + '_ {
-    flagged.iter().enumerate().filter(|(_, f)| !**f).map(|(i, _)| i)
+    flagged
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| !**f)
+        .map(|(i, _)| i)
 }
 
 /// The times of the good samples, and each flagged sample's index with its time clamped into the
@@ -193,9 +205,16 @@ mod tests {
         let lines: Vec<usize> = (0..10).map(|i| i + 5).collect();
         let mut flagged = [false; 10];
         flagged[3..8].fill(true);
-        let e = check_runs(Path::new("f.csv"), "missing values", &t, &lines, &flagged, 0.05)
-            .unwrap_err()
-            .to_string();
+        let e = check_runs(
+            Path::new("f.csv"),
+            "missing values",
+            &t,
+            &lines,
+            &flagged,
+            0.05,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("f.csv:8:") && e.contains("lines 8-12"), "{e}");
         assert!(check_runs(Path::new("f.csv"), "x", &t, &lines, &flagged, 0.1).is_ok());
     }

@@ -28,7 +28,9 @@ use super::split::{no_such_split, read_list, Split, SplitList};
 use super::synced::{RowNames, Stream};
 use super::LoadOptions;
 use crate::error::InFile;
-use crate::recording::{Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording};
+use crate::recording::{
+    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording,
+};
 use crate::{Error, Result};
 
 /// The columns read, by name (RIDI's `gen_dataset.py` writes these).
@@ -44,8 +46,17 @@ pub const RV_COLUMNS: [&str; 4] = ["rv_w", "rv_x", "rv_y", "rv_z"];
 pub const MAX_GAP_S: f64 = 0.1;
 /// The Tango phone RIDI was recorded with (RIDI paper).
 pub const DEVICE: &str = "Lenovo Phab 2 Pro";
-/// The mount words of RIDI's folder names: handheld, in a bag, in a leg pocket, on the body.
-pub const PLACEMENTS: [&str; 4] = ["handheld", "bag", "leg", "body"];
+/// The mount words of RIDI-style folder names and the placement each means in prompts. RIDI's
+/// own are handheld, bag, leg (the trouser pocket, "pocket" as in OxIOD) and body; trolley and
+/// head appear in sequences written in RIDI's layout by pdnav's simulator.
+pub const PLACEMENTS: [(&str, &str); 6] = [
+    ("handheld", "handheld"),
+    ("bag", "bag"),
+    ("leg", "pocket"),
+    ("body", "body"),
+    ("trolley", "trolley"),
+    ("head", "head"),
+];
 
 const NS_TO_S: f64 = 1e-9;
 // Positions of each group in the selected columns.
@@ -70,15 +81,28 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     })?;
     let t: Vec<f64> = table.column(T).iter().map(|v| v * NS_TO_S).collect();
     let mut repairs = Vec::new();
-    let stream = Stream::new(&csv, &t, &table.lines, RowNames::Lines, &table.complete, MAX_GAP_S, &mut repairs)?;
+    let stream = Stream::new(
+        &csv,
+        &t,
+        &table.lines,
+        RowNames::Lines,
+        &table.complete,
+        MAX_GAP_S,
+        &mut repairs,
+    )?;
 
     let vectors = |at: usize| -> Vec<Vector3<f64>> {
         stream.kept.iter().map(|&i| vec3(&table, i, at)).collect()
     };
     let quats = |at: usize, what: &str| -> Result<Vec<UnitQuaternion<f64>>> {
-        stream.kept.iter().map(|&i| quat(&table, i, at, what)).collect()
+        stream
+            .kept
+            .iter()
+            .map(|&i| quat(&table, i, at, what))
+            .collect()
     };
-    let (t100, [specific_force, gyro]) = stream.imu_at_recording_rate([&vectors(ACCE), &vectors(GYRO)])?;
+    let (t100, [specific_force, gyro]) =
+        stream.imu_at_recording_rate([&vectors(ACCE), &vectors(GYRO)])?;
     let tango = stream.orientations_at(&quats(ORI, "ori")?, &t100)?;
     let game_rv = stream.orientations_at(&quats(RV, "rv")?, &t100)?;
     let position = stream.positions_at(&vectors(POS), &t100)?;
@@ -87,9 +111,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let source = options.orientation.unwrap_or(OrientationSource::Device);
     let orientation = match source {
         OrientationSource::GroundTruth => ground_truth.orientation.clone(),
-        OrientationSource::Device => {
-            align_heading(&game_rv, &(ground_truth.orientation[0] * game_rv[0].inverse()))
-        }
+        OrientationSource::Device => align_heading(
+            &game_rv,
+            &(ground_truth.orientation[0] * game_rv[0].inverse()),
+        ),
     };
     Recording::from_device_frame(
         t100,
@@ -124,10 +149,13 @@ pub fn data_csv(path: &Path) -> Result<PathBuf> {
     if path.is_file() {
         return Ok(path.to_path_buf());
     }
-    [path.join("processed").join("data.csv"), path.join("data.csv")]
-        .into_iter()
-        .find(|p| p.is_file())
-        .ok_or_else(|| Error::file(path, "not a RIDI sequence: no processed/data.csv"))
+    [
+        path.join("processed").join("data.csv"),
+        path.join("data.csv"),
+    ]
+    .into_iter()
+    .find(|p| p.is_file())
+    .ok_or_else(|| Error::file(path, "not a RIDI sequence: no processed/data.csv"))
 }
 
 /// The sequence folder's name: the folder holding `processed/`.
@@ -144,15 +172,18 @@ fn sequence_name(csv: &Path) -> String {
 
 /// Prompt metadata from a RIDI sequence name `<user>_<mount>[_<variant>]<n>` (e.g.
 /// `hang_handheld_speed2`): person = user, placement = the mount word if it is one of
-/// [`PLACEMENTS`] (the variant words and the trial number stay in the sequence name only).
+/// [`PLACEMENTS`], in its prompt wording (the variant words and the trial number stay in the
+/// sequence name only).
 pub fn metadata(sequence: &str) -> Metadata {
     let stem = sequence.trim_end_matches(|c: char| c.is_ascii_digit());
     let mut words = stem.split('_').filter(|w| !w.is_empty());
     let person = words.next().map(str::to_owned);
-    let placement = words
-        .next()
-        .filter(|w| PLACEMENTS.contains(w))
-        .map(str::to_owned);
+    let placement = words.next().and_then(|w| {
+        PLACEMENTS
+            .iter()
+            .find(|(word, _)| *word == w)
+            .map(|(_, placement)| (*placement).to_owned())
+    });
     Metadata {
         dataset: "RIDI".into(),
         sequence: sequence.to_owned(),
@@ -173,7 +204,11 @@ pub fn split_list(root: &Path, split: Split) -> Result<SplitList> {
         Split::Val => "val_list.txt",
         Split::Test => "test_list.txt",
         Split::TestSeen | Split::TestUnseen => {
-            return Err(no_such_split("RIDI", split, &[Split::Train, Split::Val, Split::Test]))
+            return Err(no_such_split(
+                "RIDI",
+                split,
+                &[Split::Train, Split::Val, Split::Test],
+            ))
         }
     };
     read_list(
@@ -200,14 +235,22 @@ mod tests {
         assert_eq!(m.placement.as_deref(), Some("handheld"));
         assert_eq!(m.sequence, "hang_handheld_speed12");
         let m = metadata("dan_bag1");
-        assert_eq!((m.person.as_deref(), m.placement.as_deref()), (Some("dan"), Some("bag")));
+        assert_eq!(
+            (m.person.as_deref(), m.placement.as_deref()),
+            (Some("dan"), Some("bag"))
+        );
+        let m = metadata("hao_leg_front2");
+        assert_eq!(m.placement.as_deref(), Some("pocket"));
         let m = metadata("huayi_lopata1");
         assert_eq!((m.person.as_deref(), m.placement), (Some("huayi"), None));
     }
 
     #[test]
     fn sequence_name_is_the_folder_above_processed() {
-        assert_eq!(sequence_name(Path::new("/r/dan_leg2/processed/data.csv")), "dan_leg2");
+        assert_eq!(
+            sequence_name(Path::new("/r/dan_leg2/processed/data.csv")),
+            "dan_leg2"
+        );
         assert_eq!(sequence_name(Path::new("/r/dan_leg2/data.csv")), "dan_leg2");
     }
 }

@@ -35,7 +35,9 @@ use super::split::{no_such_split, read_list, Split, SplitList};
 use super::synced::{row_error, RowNames, Stream};
 use super::LoadOptions;
 use crate::error::InFile;
-use crate::recording::{Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording};
+use crate::recording::{
+    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording,
+};
 use crate::{Error, Result};
 
 pub const DATA_FILE: &str = "data.hdf5";
@@ -79,9 +81,13 @@ pub fn read_info(path: &Path) -> Result<Info> {
             .as_array()
             .filter(|a| a.len() == n)
             .and_then(|a| a.iter().map(Value::as_f64).collect());
-        v.filter(|v| v.iter().all(|x| x.is_finite())).ok_or_else(|| {
-            Error::file(path, format!("key {key:?} must be a list of {n} numbers, found {value}"))
-        })
+        v.filter(|v| v.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| {
+                Error::file(
+                    path,
+                    format!("key {key:?} must be a list of {n} numbers, found {value}"),
+                )
+            })
     };
     let vec3 = |key: &str| numbers(key, 3).map(|v| Vector3::new(v[0], v[1], v[2]));
     let c = numbers("start_calibration", 4)?;
@@ -90,11 +96,17 @@ pub fn read_info(path: &Path) -> Result<Info> {
     let start_frame = match json.get("start_frame") {
         None => 0,
         Some(v) => v.as_u64().map(|f| f as usize).ok_or_else(|| {
-            Error::file(path, format!("key \"start_frame\" must be a row index, found {v}"))
+            Error::file(
+                path,
+                format!("key \"start_frame\" must be a row index, found {v}"),
+            )
         })?,
     };
     Ok(Info {
-        device: json.get("device").and_then(Value::as_str).map(str::to_owned),
+        device: json
+            .get("device")
+            .and_then(Value::as_str)
+            .map(str::to_owned),
         imu_init_gyro_bias: vec3("imu_init_gyro_bias")?,
         imu_acce_bias: vec3("imu_acce_bias")?,
         imu_acce_scale: vec3("imu_acce_scale")?,
@@ -116,7 +128,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let info_path = dir.join(INFO_FILE);
     let h5 = dir.join(DATA_FILE);
     let info = read_info(&info_path)?;
-    let file = Hdf5File::open(&h5).map_err(|e| Error::file(&h5, format!("not a readable HDF5 file: {e}")))?;
+    let file = Hdf5File::open(&h5)
+        .map_err(|e| Error::file(&h5, format!("not a readable HDF5 file: {e}")))?;
     let time = read_dataset(&file, &h5, TIME, 1, None)?;
     let n = time.len();
     let gyro_uncalib = read_dataset(&file, &h5, GYRO_UNCALIB, 3, Some(n))?;
@@ -124,19 +137,33 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let game_rv = read_dataset(&file, &h5, GAME_RV, 4, Some(n))?;
     let tango_pos = read_dataset(&file, &h5, TANGO_POS, 3, Some(n))?;
     let tango_ori = read_dataset(&file, &h5, TANGO_ORI, 4, Some(n))?;
-    let all = [&time, &gyro_uncalib, &acce, &game_rv, &tango_pos, &tango_ori];
+    let all = [
+        &time,
+        &gyro_uncalib,
+        &acce,
+        &game_rv,
+        &tango_pos,
+        &tango_ori,
+    ];
     let complete: Vec<bool> = (0..n)
         .map(|i| all.iter().all(|d| d.row(i).iter().all(|v| v.is_finite())))
         .collect();
     if info.start_frame + 2 > n {
         return Err(Error::file(
             &info_path,
-            format!("start_frame {} leaves fewer than 2 of the {n} rows of {}", info.start_frame, h5.display()),
+            format!(
+                "start_frame {} leaves fewer than 2 of the {n} rows of {}",
+                info.start_frame,
+                h5.display()
+            ),
         ));
     }
 
     // The alignment uses the first complete row of the whole file, as RoNIN's loader uses row 0.
-    let r0 = complete.iter().position(|c| *c).ok_or_else(|| Error::file(&h5, "no complete row"))?;
+    let r0 = complete
+        .iter()
+        .position(|c| *c)
+        .ok_or_else(|| Error::file(&h5, "no complete row"))?;
     let init_rotor =
         tango_ori.quat(&h5, r0)? * info.start_calibration * game_rv.quat(&h5, r0)?.inverse();
 
@@ -144,15 +171,32 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let t: Vec<f64> = rows.iter().map(|&i| time.row(i)[0]).collect();
     let flags: Vec<bool> = rows.iter().map(|&i| complete[i]).collect();
     let mut repairs = Vec::new();
-    let stream = Stream::new(&h5, &t, &rows, RowNames::Rows, &flags, MAX_GAP_S, &mut repairs)?;
+    let stream = Stream::new(
+        &h5,
+        &t,
+        &rows,
+        RowNames::Rows,
+        &flags,
+        MAX_GAP_S,
+        &mut repairs,
+    )?;
     let kept: Vec<usize> = stream.kept.iter().map(|&k| rows[k]).collect();
 
-    let gyro: Vec<_> = kept.iter().map(|&i| gyro_uncalib.vec3(i) - info.imu_init_gyro_bias).collect();
+    let gyro: Vec<_> = kept
+        .iter()
+        .map(|&i| gyro_uncalib.vec3(i) - info.imu_init_gyro_bias)
+        .collect();
     let force: Vec<_> = kept
         .iter()
-        .map(|&i| info.imu_acce_scale.component_mul(&(acce.vec3(i) - info.imu_acce_bias)))
+        .map(|&i| {
+            info.imu_acce_scale
+                .component_mul(&(acce.vec3(i) - info.imu_acce_bias))
+        })
         .collect();
-    let rv: Vec<_> = kept.iter().map(|&i| game_rv.quat(&h5, i)).collect::<Result<_>>()?;
+    let rv: Vec<_> = kept
+        .iter()
+        .map(|&i| game_rv.quat(&h5, i))
+        .collect::<Result<_>>()?;
     let pos: Vec<_> = kept.iter().map(|&i| tango_pos.vec3(i)).collect();
     // Checked for every kept row, although the ground truth does not use them: a zero
     // quaternion in the file is a broken file.
@@ -164,7 +208,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let game_rv100 = stream.orientations_at(&rv, &t100)?;
     let orientation = align_heading(&game_rv100, &init_rotor);
     let position = stream.positions_at(&pos, &t100)?;
-    let ground_truth = GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(&h5)?;
+    let ground_truth =
+        GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(&h5)?;
     Recording::from_device_frame(
         t100,
         specific_force,
@@ -207,8 +252,14 @@ impl Columns {
     /// Row `i` as a w, x, y, z quaternion.
     fn quat(&self, h5: &Path, i: usize) -> Result<UnitQuaternion<f64>> {
         let r = self.row(i);
-        parse_quat([r[0], r[1], r[2], r[3]], QuatOrder::Wxyz)
-            .map_err(|e| row_error(h5, RowNames::Rows, i, format!("{} (w, x, y, z): {e}", self.name)))
+        parse_quat([r[0], r[1], r[2], r[3]], QuatOrder::Wxyz).map_err(|e| {
+            row_error(
+                h5,
+                RowNames::Rows,
+                i,
+                format!("{} (w, x, y, z): {e}", self.name),
+            )
+        })
     }
 }
 
@@ -233,7 +284,11 @@ fn read_dataset(
         _ => false,
     };
     if !ok {
-        let want = if width == 1 { "(N,)".to_owned() } else { format!("(N, {width})") };
+        let want = if width == 1 {
+            "(N,)".to_owned()
+        } else {
+            format!("(N, {width})")
+        };
         return Err(err(format!("has shape {shape:?}, expected {want}")));
     }
     if let Some(n) = rows {
@@ -247,7 +302,10 @@ fn read_dataset(
         values: array.iter().copied().collect(),
     };
     if columns.len() < 2 {
-        return Err(err(format!("has {} rows; at least 2 are needed", columns.len())));
+        return Err(err(format!(
+            "has {} rows; at least 2 are needed",
+            columns.len()
+        )));
     }
     Ok(columns)
 }

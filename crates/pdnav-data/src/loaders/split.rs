@@ -165,7 +165,10 @@ pub(crate) fn read_list(
             continue;
         }
         let relative = Path::new(name);
-        if !relative.components().all(|c| matches!(c, Component::Normal(_))) {
+        if !relative
+            .components()
+            .all(|c| matches!(c, Component::Normal(_)))
+        {
             return Err(Error::parse(
                 list_file,
                 line,
@@ -215,17 +218,29 @@ mod tests {
         assert_eq!(l.missing.len(), 1);
         assert_eq!((l.missing[0].line, l.missing[0].name.as_str()), (5, "c"));
         let e = l.require_all().unwrap_err().to_string();
-        assert!(e.contains("l.txt:5:") && e.contains("\"c\"") && e.contains("1 of 3"), "{e}");
+        assert!(
+            e.contains("l.txt:5:") && e.contains("\"c\"") && e.contains("1 of 3"),
+            "{e}"
+        );
 
         fs::write(&list, "a\nb\na\n").unwrap();
-        let e = read_list(&list, candidates, is_seq).unwrap_err().to_string();
-        assert!(e.contains("l.txt:3:") && e.contains("first on line 1"), "{e}");
+        let e = read_list(&list, candidates, is_seq)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("l.txt:3:") && e.contains("first on line 1"),
+            "{e}"
+        );
         fs::write(&list, "../x\n").unwrap();
-        let e = read_list(&list, candidates, is_seq).unwrap_err().to_string();
+        let e = read_list(&list, candidates, is_seq)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("l.txt:1:"), "{e}");
         fs::write(&list, "\n# none\n").unwrap();
         assert!(read_list(&list, candidates, is_seq).is_err());
-        let e = read_list(&root.join("none.txt"), candidates, is_seq).unwrap_err().to_string();
+        let e = read_list(&root.join("none.txt"), candidates, is_seq)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("none.txt"), "{e}");
     }
 

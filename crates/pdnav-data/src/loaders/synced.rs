@@ -60,13 +60,20 @@ impl Stream {
     ) -> Result<Stream> {
         let named = |e: Error| rename(e, naming);
         if let Some(i) = t.iter().position(|v| !v.is_finite()) {
-            return Err(named(Error::parse(file, names[i], "missing or non-finite timestamp")));
+            return Err(named(Error::parse(
+                file,
+                names[i],
+                "missing or non-finite timestamp",
+            )));
         }
         let missing: Vec<bool> = complete.iter().map(|c| !c).collect();
         repairs.extend(record(RepairKind::MissingValues, file, &missing));
         let kept: Vec<usize> = (0..t.len()).filter(|&i| complete[i]).collect();
         if kept.len() < 2 {
-            return Err(Error::file(file, format!("{} complete rows; at least 2 are needed", kept.len())));
+            return Err(Error::file(
+                file,
+                format!("{} complete rows; at least 2 are needed", kept.len()),
+            ));
         }
         let tk: Vec<f64> = kept.iter().map(|&i| t[i]).collect();
         let lines: Vec<usize> = kept.iter().map(|&i| names[i]).collect();
@@ -148,22 +155,51 @@ mod tests {
         complete[100] = false;
         complete[101] = false;
         let mut repairs = Vec::new();
-        let s = Stream::new(Path::new("a.npy"), &t, &rows, RowNames::Rows, &complete, 0.1, &mut repairs)
-            .unwrap();
+        let s = Stream::new(
+            Path::new("a.npy"),
+            &t,
+            &rows,
+            RowNames::Rows,
+            &complete,
+            0.1,
+            &mut repairs,
+        )
+        .unwrap();
         assert_eq!((s.grid_hz, s.factor, s.kept.len()), (200.0, 2, 398));
         let kinds: Vec<_> = repairs.iter().map(|r| (r.kind, r.samples)).collect();
-        assert_eq!(kinds, vec![(RepairKind::MissingValues, 2), (RepairKind::TimestampGap, 2)]);
+        assert_eq!(
+            kinds,
+            vec![
+                (RepairKind::MissingValues, 2),
+                (RepairKind::TimestampGap, 2)
+            ]
+        );
     }
 
     #[test]
     fn odd_rates_go_to_the_next_multiple_of_100_hz() {
-        for (rate, grid) in [(150.0, 200.0), (50.0, 100.0), (420.0, 500.0), (100.0, 100.0)] {
+        for (rate, grid) in [
+            (150.0, 200.0),
+            (50.0, 100.0),
+            (420.0, 500.0),
+            (100.0, 100.0),
+        ] {
             let t = times(300, rate);
             let rows: Vec<usize> = (1..=300).collect();
-            let s = Stream::new(Path::new("p.csv"), &t, &rows, RowNames::Lines, &[true; 300], 0.1, &mut Vec::new())
-                .unwrap();
+            let s = Stream::new(
+                Path::new("p.csv"),
+                &t,
+                &rows,
+                RowNames::Lines,
+                &[true; 300],
+                0.1,
+                &mut Vec::new(),
+            )
+            .unwrap();
             assert_eq!(s.grid_hz, grid, "{rate}");
-            let (t100, x) = s.imu_at_recording_rate([&vec![Vector3::new(1.0, 2.0, 3.0); 300]]).unwrap();
+            let (t100, x) = s
+                .imu_at_recording_rate([&vec![Vector3::new(1.0, 2.0, 3.0); 300]])
+                .unwrap();
             assert!((t100[1] - t100[0] - 0.01).abs() < 1e-9);
             assert!((x[0][5] - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-9);
         }
@@ -174,21 +210,48 @@ mod tests {
         let mut t = times(50, 200.0);
         t.swap(10, 11);
         let rows: Vec<usize> = (0..50).collect();
-        let e = Stream::new(Path::new("a.npy"), &t, &rows, RowNames::Rows, &[true; 50], 0.1, &mut Vec::new())
-            .unwrap_err()
-            .to_string();
-        assert!(e.starts_with("a.npy: row 11: unsorted") && !e.contains("line"), "{e}");
+        let e = Stream::new(
+            Path::new("a.npy"),
+            &t,
+            &rows,
+            RowNames::Rows,
+            &[true; 50],
+            0.1,
+            &mut Vec::new(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.starts_with("a.npy: row 11: unsorted") && !e.contains("line"),
+            "{e}"
+        );
         let lines: Vec<usize> = (2..52).collect();
-        let e = Stream::new(Path::new("d.csv"), &t, &lines, RowNames::Lines, &[true; 50], 0.1, &mut Vec::new())
-            .unwrap_err()
-            .to_string();
+        let e = Stream::new(
+            Path::new("d.csv"),
+            &t,
+            &lines,
+            RowNames::Lines,
+            &[true; 50],
+            0.1,
+            &mut Vec::new(),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.starts_with("d.csv:13: unsorted"), "{e}");
         let mut complete = vec![true; 50];
         complete[20..45].fill(false);
         let t = times(50, 200.0);
-        let e = Stream::new(Path::new("a.npy"), &t, &rows, RowNames::Rows, &complete, 0.1, &mut Vec::new())
-            .unwrap_err()
-            .to_string();
+        let e = Stream::new(
+            Path::new("a.npy"),
+            &t,
+            &rows,
+            RowNames::Rows,
+            &complete,
+            0.1,
+            &mut Vec::new(),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("row 45: gap"), "{e}");
     }
 }

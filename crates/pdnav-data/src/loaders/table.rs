@@ -87,9 +87,8 @@ pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
             if count > columns {
                 break;
             }
-            let value = parse_field(field.trim()).map_err(|msg| {
-                Error::parse(path, line_no, format!("column {count}: {msg}"))
-            })?;
+            let value = parse_field(field.trim())
+                .map_err(|msg| Error::parse(path, line_no, format!("column {count}: {msg}")))?;
             complete &= !value.is_nan();
             table.values.push(value);
         }
@@ -98,7 +97,10 @@ pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
             return Err(Error::parse(
                 path,
                 line_no,
-                format!("expected {columns} comma-separated columns, found {found}{}", hint(found, columns)),
+                format!(
+                    "expected {columns} comma-separated columns, found {found}{}",
+                    hint(found, columns)
+                ),
             ));
         }
         table.lines.push(line_no);
@@ -159,7 +161,10 @@ mod tests {
     fn errors_name_the_line() {
         let f = write("1,2,3\n4,5\n");
         let e = read_table(f.path(), 3).unwrap_err().to_string();
-        assert!(e.contains(":2:") && e.contains("found 2") && e.contains("truncated"), "{e}");
+        assert!(
+            e.contains(":2:") && e.contains("found 2") && e.contains("truncated"),
+            "{e}"
+        );
         let f = write("1,2,3\n4,x,6\n");
         let e = read_table(f.path(), 3).unwrap_err().to_string();
         assert!(e.contains(":2:") && e.contains("column 2"), "{e}");

@@ -24,7 +24,9 @@ use super::split::{no_such_split, read_list, Split, SplitList};
 use super::synced::{row_error, RowNames, Stream};
 use super::LoadOptions;
 use crate::error::InFile;
-use crate::recording::{Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording};
+use crate::recording::{
+    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording,
+};
 use crate::{Error, Result};
 
 /// The data file of a sequence.
@@ -69,10 +71,20 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let rows = data.nrows();
     let row = |i: usize| data.row(i);
     let t: Vec<f64> = (0..rows).map(|i| row(i)[TS] * US_TO_S).collect();
-    let complete: Vec<bool> = (0..rows).map(|i| row(i).iter().all(|v| v.is_finite())).collect();
+    let complete: Vec<bool> = (0..rows)
+        .map(|i| row(i).iter().all(|v| v.is_finite()))
+        .collect();
     let names: Vec<usize> = (0..rows).collect();
     let mut repairs = Vec::new();
-    let stream = Stream::new(&npy, &t, &names, RowNames::Rows, &complete, MAX_GAP_S, &mut repairs)?;
+    let stream = Stream::new(
+        &npy,
+        &t,
+        &names,
+        RowNames::Rows,
+        &complete,
+        MAX_GAP_S,
+        &mut repairs,
+    )?;
 
     let vectors = |at: usize| -> Vec<Vector3<f64>> {
         stream
@@ -86,16 +98,21 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         .iter()
         .map(|&i| {
             let r = row(i);
-            parse_quat([r[QUAT], r[QUAT + 1], r[QUAT + 2], r[QUAT + 3]], QuatOrder::Xyzw)
-                .map_err(|e| row_error(&npy, RowNames::Rows, i, format!("qxyzw_World_Device: {e}")))
+            parse_quat(
+                [r[QUAT], r[QUAT + 1], r[QUAT + 2], r[QUAT + 3]],
+                QuatOrder::Xyzw,
+            )
+            .map_err(|e| row_error(&npy, RowNames::Rows, i, format!("qxyzw_World_Device: {e}")))
         })
         .collect::<Result<Vec<UnitQuaternion<f64>>>>()?;
-    let (t100, [acc_world, gyr_world]) = stream.imu_at_recording_rate([&vectors(ACC), &vectors(GYR)])?;
+    let (t100, [acc_world, gyr_world]) =
+        stream.imu_at_recording_rate([&vectors(ACC), &vectors(GYR)])?;
     let orientation = stream.orientations_at(&q, &t100)?;
     let position = stream.positions_at(&vectors(POS), &t100)?;
     let specific_force = rotate_series_inverse(&orientation, &acc_world).in_file(&npy)?;
     let gyro = rotate_series_inverse(&orientation, &gyr_world).in_file(&npy)?;
-    let ground_truth = GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(&npy)?;
+    let ground_truth =
+        GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(&npy)?;
     Recording::from_device_frame(
         t100,
         specific_force,
@@ -116,9 +133,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
 
 /// The N × 17 float64 array, or an error naming the file.
 fn read_data(npy: &Path) -> Result<Array2<f64>> {
-    let data: Array2<f64> = ndarray_npy::read_npy(npy).map_err(|e| {
-        Error::file(npy, format!("not a readable 2-D float64 .npy array ({e})"))
-    })?;
+    let data: Array2<f64> = ndarray_npy::read_npy(npy)
+        .map_err(|e| Error::file(npy, format!("not a readable 2-D float64 .npy array ({e})")))?;
     if data.ncols() != WIDTH {
         return Err(Error::file(
             npy,
@@ -179,7 +195,11 @@ pub fn split_list(root: &Path, split: Split) -> Result<SplitList> {
         Split::Val => "val_list.txt",
         Split::Test => "test_list.txt",
         Split::TestSeen | Split::TestUnseen => {
-            return Err(no_such_split("TLIO", split, &[Split::Train, Split::Val, Split::Test]))
+            return Err(no_such_split(
+                "TLIO",
+                split,
+                &[Split::Train, Split::Val, Split::Test],
+            ))
         }
     };
     read_list(

@@ -14,13 +14,21 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// Tilt correction gain (rad/s per rad of tilt error): a 10 s time constant, long against the
 /// gait cycle so that the walking accelerations average out.
 pub const TILT_GAIN_PER_S: f64 = 0.1;
-/// Largest `| |f| − g |` (m/s²) at which the accelerometer still corrects the tilt.
-pub const ACCEL_GATE_M_S2: f64 = 2.0;
+/// Gyro bias learning gain (rad/s² per rad of tilt error): with the tilt gain, a critically
+/// damped loop (ζ ≈ 1.1) that learns the horizontal gyro bias in some ten seconds of rest.
+pub const BIAS_GAIN_PER_S2: f64 = 0.002;
+/// The accelerometer's weight falls linearly to 0 as `| |f| − g |` reaches this (m/s²)...
+pub const ACCEL_GATE_M_S2: f64 = 1.5;
+/// ... and as the measured rotation rate reaches this (rad/s): a turning or swinging device
+/// feels centripetal and tangential accelerations that are not gravity.
+pub const RATE_GATE_RAD_S: f64 = 1.5;
 
 /// Running state of the filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrientationFilter {
     q: UnitQuaternion<f64>,
+    /// Estimated gyro bias (rad/s), learnt about the horizontal axes only.
+    bias: Vector3<f64>,
     gravity_m_s2: f64,
 }
 
@@ -29,6 +37,7 @@ impl OrientationFilter {
     pub fn new(initial: UnitQuaternion<f64>, gravity_m_s2: f64) -> OrientationFilter {
         OrientationFilter {
             q: initial,
+            bias: Vector3::zeros(),
             gravity_m_s2,
         }
     }
@@ -46,11 +55,15 @@ impl OrientationFilter {
     /// Advances by `dt_s` with the measured gyro (rad/s) and specific force (m/s²).
     pub fn update(&mut self, gyro: &Vector3<f64>, specific_force: &Vector3<f64>, dt_s: f64) {
         let norm = specific_force.norm();
-        let mut rate = *gyro;
-        if (norm - self.gravity_m_s2).abs() < ACCEL_GATE_M_S2 {
+        let weight = (1.0 - (norm - self.gravity_m_s2).abs() / ACCEL_GATE_M_S2).max(0.0)
+            * (1.0 - gyro.norm() / RATE_GATE_RAD_S).max(0.0);
+        let mut rate = gyro - self.bias;
+        if weight > 0.0 {
             let measured_up = specific_force / norm;
             let estimated_up = self.q.inverse_transform_vector(&Vector3::z());
-            rate += measured_up.cross(&estimated_up) * TILT_GAIN_PER_S;
+            let error = measured_up.cross(&estimated_up) * weight;
+            self.bias -= error * (BIAS_GAIN_PER_S2 * dt_s);
+            rate += error * TILT_GAIN_PER_S;
         }
         self.q = self.q * UnitQuaternion::from_scaled_axis(rate * dt_s);
         self.q.renormalize_fast();

@@ -1,15 +1,27 @@
 //! The paper's global standardisation: one divisor per modality (specific force, angular rate,
 //! velocity, angular velocity), applied to the real and imaginary parts of its STFT.
 //!
-//! The paper says the divisor is "a dataset-wide scaling factor based on the maximum empirical
-//! standard deviation observed across all training samples ... of STFT magnitudes × 5"; the
-//! authors' code only hard-codes the four numbers ([`Standardization::paper`]) and has no code
-//! that computes them. [`Standardization::from_windows`] makes the description precise: for each
-//! modality and each of its three axes, the standard deviation of all real and imaginary STFT
-//! values of that axis over the training windows, taken about zero (the divisors are applied
-//! with mean 0, so the spread that matters is the root mean square); then the largest of the
-//! three axes, times the scaling (5 in the paper). Because the STFT is linear, dividing the
-//! time-domain window by the same constants is equivalent.
+//! The paper calls its method "Global Max Std": "a dataset-wide scaling factor based on the
+//! maximum empirical standard deviation observed across all training samples", "of STFT
+//! magnitudes × 5". The authors' code only hard-codes the four numbers
+//! ([`Standardization::paper`]); nothing in it computes them. [`Standardization::from_windows`]
+//! reads the description element-wise: every real and imaginary value of the spectrum (channel,
+//! bin, frame, part) is one feature; its standard deviation is taken across the training
+//! windows, about that feature's own mean; a modality's divisor is the largest of its features'
+//! standard deviations, times the scaling (5 in the paper).
+//!
+//! The element-wise reading is the one whose magnitudes fit the paper's numbers. Gravity, a
+//! constant DC value on world z, is removed as that feature's mean, so the specific-force
+//! divisor measures motion, not gravity. With the yaw augmentation the velocity's DC features
+//! have standard deviation `15 × rms speed / √2` (the Hann window sums to 15): the paper's
+//! 13.15 is a walk at about 1.24 m/s, and on the shared OxIOD recordings the computed value is
+//! within 1 % of that prediction. Pooling all values of an axis instead (standard deviations
+//! before the ×5, all 12 OxIOD recordings) gives 27.3 for specific force (gravity dominates) and
+//! 1.5 for velocity, against the paper's 5.78 and 13.15; the element-wise reading gives 10.3
+//! and 8.0 (OxIOD walks slowly, at 0.73 m/s, and turns a lot).
+//!
+//! Pass the windows as the network sees them (yaw-augmented): the horizontal statistics depend
+//! on the heading distribution.
 //!
 //! This is the data-side source of truth; it is plain serde data so that it can be saved next to
 //! a checkpoint and read back by the model.
@@ -57,8 +69,8 @@ impl Standardization {
     }
 
     /// The divisors of a labelled training set (see the module notes): per modality, the
-    /// largest over its axes of the zero-mean standard deviation of the real and imaginary
-    /// STFT values, times `scaling`.
+    /// largest standard deviation across `windows` of any real or imaginary STFT value of its
+    /// channels, times `scaling`. All windows must have the same length.
     pub fn from_windows<'a>(
         windows: impl IntoIterator<Item = &'a Window>,
         stft: &Stft,
@@ -69,9 +81,7 @@ impl Standardization {
                 "standardisation scaling must be finite and positive, got {scaling}"
             )));
         }
-        // Sums of squares per channel: inputs 0..6, labels 6..12.
-        let mut squares = [0.0f64; 2 * CHANNELS];
-        let mut values_per_channel = 0usize;
+        let mut stats: Option<(usize, FeatureMoments)> = None;
         for window in windows {
             let labels = window.y.as_ref().ok_or_else(|| {
                 Error::invalid(format!(
@@ -80,34 +90,46 @@ impl Standardization {
                     window.start, window.sequence, window.metadata.sequence
                 ))
             })?;
-            let spectra = [&window.x, labels]
-                .into_iter()
-                .map(|data| stft.forward_batch(data, CHANNELS, window.length))
-                .collect::<pdnav_core::Result<Vec<_>>>()
-                .map_err(|e| {
-                    Error::invalid(format!(
-                        "STFT of the window at sample {} of sequence {}: {e}",
-                        window.start, window.sequence
-                    ))
-                })?;
-            for (sum, spectrum) in squares.iter_mut().zip(spectra.iter().flatten()) {
-                *sum += spectrum
-                    .as_slice()
-                    .iter()
-                    .map(|c| f64::from(c.re).powi(2) + f64::from(c.im).powi(2))
-                    .sum::<f64>();
+            let (length, moments) = stats.get_or_insert_with(|| {
+                let features = CHANNELS * 2 * stft.bins() * stft.frames_for(window.length);
+                (window.length, FeatureMoments::new(2 * features))
+            });
+            if window.length != *length {
+                return Err(Error::invalid(format!(
+                    "window at sample {} of sequence {} has {} samples, the first window \
+                     {length}; standardisation needs windows of one length",
+                    window.start, window.sequence, window.length
+                )));
             }
-            values_per_channel += 2 * spectra[0][0].as_slice().len();
+            let mut features = Vec::with_capacity(moments.len());
+            for data in [&window.x, labels] {
+                let spectra = stft
+                    .forward_batch(data, CHANNELS, window.length)
+                    .map_err(|e| {
+                        Error::invalid(format!(
+                            "STFT of the window at sample {} of sequence {}: {e}",
+                            window.start, window.sequence
+                        ))
+                    })?;
+                features.extend(spectra.iter().flat_map(|s| {
+                    s.as_slice()
+                        .iter()
+                        .flat_map(|c| [f64::from(c.re), f64::from(c.im)])
+                }));
+            }
+            moments.add(&features);
         }
-        if values_per_channel == 0 {
-            return Err(Error::invalid(
-                "standardisation needs at least one training window",
-            ));
-        }
+        let (_, moments) = stats
+            .ok_or_else(|| Error::invalid("standardisation needs at least one training window"))?;
+        // Features are grouped by channel: 3 channels per modality.
+        let per_modality = moments.len() / (2 * CHANNELS / AXES);
+        let std = moments.std();
         let divisor = |modality: usize| {
-            let channels = &squares[modality * AXES..(modality + 1) * AXES];
-            let largest = channels.iter().copied().fold(0.0, f64::max);
-            ((largest / values_per_channel as f64).sqrt() * f64::from(scaling)) as f32
+            let largest = std[modality * per_modality..(modality + 1) * per_modality]
+                .iter()
+                .copied()
+                .fold(0.0, f64::max);
+            (largest * f64::from(scaling)) as f32
         };
         let standardization = Standardization {
             acc: divisor(0),
@@ -177,5 +199,43 @@ impl Standardization {
             .map_err(|e| Error::parse(path, e.line(), format!("standardisation JSON: {e}")))?;
         standardization.validate().map_err(|e| e.with_file(path))?;
         Ok(standardization)
+    }
+}
+
+/// Running mean and sum of squared deviations of each feature (Welford's update, stable where
+/// a feature's mean dwarfs its spread, as gravity's DC value does).
+struct FeatureMoments {
+    count: usize,
+    mean: Vec<f64>,
+    m2: Vec<f64>,
+}
+
+impl FeatureMoments {
+    fn new(features: usize) -> FeatureMoments {
+        FeatureMoments {
+            count: 0,
+            mean: vec![0.0; features],
+            m2: vec![0.0; features],
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.mean.len()
+    }
+
+    fn add(&mut self, sample: &[f64]) {
+        self.count += 1;
+        let n = self.count as f64;
+        for ((mean, m2), &v) in self.mean.iter_mut().zip(&mut self.m2).zip(sample) {
+            let delta = v - *mean;
+            *mean += delta / n;
+            *m2 += delta * (v - *mean);
+        }
+    }
+
+    /// Population standard deviation of each feature.
+    fn std(&self) -> Vec<f64> {
+        let n = self.count.max(1) as f64;
+        self.m2.iter().map(|m2| (m2 / n).sqrt()).collect()
     }
 }

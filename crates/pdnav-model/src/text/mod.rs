@@ -4,7 +4,6 @@ mod clip;
 mod context;
 mod embedded;
 mod encoder;
-mod prompt;
 mod tokenizer;
 mod unknown;
 mod weights;
@@ -13,7 +12,6 @@ pub use clip::{ClipActivation, ClipTextConfig, ClipTextTransformer, CLIP_TEXT_PR
 pub use context::conditioning_context;
 pub use embedded::{EmbeddedTextConfig, EmbeddedTextEncoder, CONTEXT_DIM};
 pub use encoder::{NoText, TextEncoder, TextEncoderConfig};
-pub use prompt::{Profile, PromptTemplate, UNKNOWN};
 pub use tokenizer::{
     clean_prompt, ClipTokenizer, TokenizedPrompts, BOS_TOKEN, CONTEXT_LENGTH, EOS_TOKEN, PAD_TOKEN,
     VOCAB_SIZE,

@@ -5,7 +5,7 @@ use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::encoder::TextEncoder;
-use super::prompt::{Profile, PromptTemplate};
+use pdnav_data::prompt::{Profile, PromptTemplate};
 use super::tokenizer::{ClipTokenizer, CONTEXT_LENGTH};
 
 /// Prompts encoded per forward pass when averaging (bounds memory with CLIP ViT-B/32).
@@ -33,7 +33,7 @@ impl UnknownCondition {
     ) -> Result<Tensor<3>> {
         match self {
             Self::LiteralUnknown => {
-                let prompt = Profile::unknown().sentence(PromptTemplate::Test);
+                let prompt = Profile::unknown().sentence(PromptTemplate::AuthorsTest);
                 Ok(encoder.encode_prompts(&tokenizer.tokenize(&[prompt]), device))
             }
             Self::AverageEmbedding => {

@@ -65,22 +65,25 @@ impl Unet3dConfig {
         Self::new()
     }
 
-    /// A quarter-size model for CPU experiments (9,055,500 parameters): channels [64, 128] and head
-    /// width 32, so the head counts (2 and 4) and the 512-wide context match the paper.
+    /// The CPU / repository-model size (3,275,660 parameters): channels [32, 64], 8 groups, head
+    /// width 32 and a 256-wide context, so that PD's `small` (UNet + VAE encoder + text encoder)
+    /// stays under 20 MB of f32 weights.
     pub fn small() -> Self {
-        Self::new()
-            .with_block_out_channels(vec![64, 128])
-            .with_attention_head_dim(32)
-    }
-
-    /// A test-size model (2,211,340 parameters): channels [32, 64], 8 groups, head width 8.
-    /// The context stays 512 wide so it takes the real VAE and CLIP tokens; change it with
-    /// `with_cross_attention_dim` for synthetic tests.
-    pub fn tiny() -> Self {
         Self::new()
             .with_block_out_channels(vec![32, 64])
             .with_norm_num_groups(8)
+            .with_attention_head_dim(32)
+            .with_cross_attention_dim(256)
+    }
+
+    /// A test-size model (545,868 parameters): channels [16, 32], 8 groups, head width 8 (2 and 4
+    /// heads, as in the paper) and a 32-wide context.
+    pub fn tiny() -> Self {
+        Self::new()
+            .with_block_out_channels(vec![16, 32])
+            .with_norm_num_groups(8)
             .with_attention_head_dim(8)
+            .with_cross_attention_dim(32)
     }
 
     /// Width of the timestep embedding that every ResNet receives (4 × the first block).

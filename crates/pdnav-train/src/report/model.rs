@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 
 use pdnav_core::metrics::SequenceMetrics;
 use pdnav_core::trajectory::Trajectory;
-use pdnav_core::{Error, Result};
+use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::aggregate::{summarize_by_dataset, Aggregation, DatasetSummary, Moments};
@@ -249,6 +249,9 @@ impl MetricSet {
                 return Err(format!("{name} is not finite ({v})"));
             }
         }
+        if self.mcs_steps.is_some_and(|m| m.count == 0) {
+            return Err("MCS step moments have a count of 0".to_string());
+        }
         Ok(())
     }
 }
@@ -257,6 +260,7 @@ impl MetricSet {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryOverlay {
     pub gt_xy: Vec<[f64; 2]>,
+    /// The estimate after the report's alignment, so that the picture matches the numbers.
     pub est_xy: Vec<[f64; 2]>,
 }
 
@@ -418,13 +422,13 @@ impl EvalReport {
             return Err(Error::invalid(format!("model FLOPs are not finite ({f})")));
         }
         for row in &self.computation {
-            let numbers = row
+            let mut numbers = row
                 .latency
                 .iter()
                 .map(|l| l.ms_per_window)
                 .chain(row.flops_per_window)
                 .chain(row.peak_memory_mb);
-            if numbers.into_iter().any(|v| !v.is_finite()) || row.frames_per_window == 0 {
+            if numbers.any(|v| !v.is_finite()) || row.frames_per_window == 0 {
                 return Err(Error::invalid(format!(
                     "computation row '{}': non-finite value or zero frames per window",
                     row.model

@@ -32,9 +32,9 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let recording = pdnav_data::load(&args.path, args.format, &LoadOptions::default())
         .with_context(|| format!("loading {}", args.path.display()))?;
-    let trajectory = recording.ground_truth_trajectory().with_context(|| {
-        format!("{} has no ground truth to convert", args.path.display())
-    })?;
+    let trajectory = recording
+        .ground_truth_trajectory()
+        .with_context(|| format!("{} has no ground truth to convert", args.path.display()))?;
     match args.to {
         Target::Tum => write_tum(&args.out, &trajectory)?,
     }

@@ -223,7 +223,7 @@ impl Report<'_> {
             self.args.max_dt * 1e3
         );
         s += &format!(
-            "  protocol     : {} ({})\n",
+            "  protocol     : {}: {}\n",
             cfg.protocol.name, cfg.protocol.source
         );
         s += &format!(

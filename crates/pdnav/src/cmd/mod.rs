@@ -6,3 +6,4 @@ pub mod inspect;
 pub mod metrics;
 pub mod model;
 pub mod simulate;
+pub mod train;

@@ -1,0 +1,220 @@
+//! Model directories: save → load reproduces the outputs, parameter ids can be restored for the
+//! optimiser, and damaged or mismatched checkpoints fail with errors that name what is wrong.
+
+mod pd_support;
+
+use std::fs;
+use std::path::Path;
+
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::prelude::*;
+use pd_support::{max_abs_diff, prompts, windows};
+use pdnav_model::pedestrian_diffusion::{
+    load_pd, param_ids, restore_param_ids, save_pd, PdConfig, PedestrianDiffusion, CONFIG_FILE,
+    WEIGHTS_FILE,
+};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+
+fn saved_tiny(dir: &Path) -> (PdConfig, PedestrianDiffusion) {
+    let config = PdConfig::tiny();
+    let model = PedestrianDiffusion::new(&config, &Device::flex()).unwrap();
+    save_pd(dir, &model, &config).unwrap();
+    (config, model)
+}
+
+fn load_error(dir: &Path) -> String {
+    load_pd(dir, &Device::flex())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+}
+
+/// Rewrites config.json through `edit` on its JSON value.
+fn edit_config(dir: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let path = dir.join(CONFIG_FILE);
+    let mut value: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&path).unwrap()).unwrap();
+    edit(&mut value);
+    fs::write(path, serde_json::to_string_pretty(&value).unwrap()).unwrap();
+}
+
+#[test]
+fn a_loaded_model_predicts_exactly_what_the_saved_one_did() {
+    let dir = tempfile::tempdir().unwrap();
+    let (config, model) = saved_tiny(dir.path());
+    assert!(dir.path().join(WEIGHTS_FILE).is_file());
+    let (loaded_config, loaded) = load_pd(dir.path(), &Device::flex()).unwrap();
+    assert_eq!(
+        serde_json::to_value(&loaded_config).unwrap(),
+        serde_json::to_value(&config).unwrap()
+    );
+    assert_eq!(loaded.parameter_counts(), model.parameter_counts());
+    let (imu, _) = windows(2, 1, &Device::flex());
+    let p = prompts(2);
+    let before = model.predict(imu.clone(), &p, 2, 3).unwrap();
+    let after = loaded.predict(imu, &p, 2, 3).unwrap();
+    assert_eq!(max_abs_diff(before, after), 0.0);
+    // Saving again over the directory replaces it and leaves no temporary files behind.
+    save_pd(dir.path(), &loaded, &loaded_config).unwrap();
+    let mut names: Vec<String> = fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, [CONFIG_FILE, WEIGHTS_FILE]);
+}
+
+#[test]
+fn restored_parameter_ids_let_the_optimiser_resume() {
+    let device = Device::flex().autodiff();
+    let config = PdConfig::tiny().regression();
+    let (imu, target) = windows(2, 2, &device);
+    let p = prompts(2);
+    let step = |model: PedestrianDiffusion, optim: &mut burn::optim::ModuleOptimizer| {
+        device.seed(42);
+        let loss = model
+            .training_loss(
+                imu.clone(),
+                target.clone(),
+                &p,
+                &mut StdRng::seed_from_u64(0),
+            )
+            .unwrap()
+            .total;
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        optim.step(1e-3, model, grads)
+    };
+    let mut optim = AdamWConfig::new().init();
+    let model = step(
+        PedestrianDiffusion::new(&config, &device).unwrap(),
+        &mut optim,
+    );
+    let ids = param_ids(&model);
+    assert!(ids.len() > 100);
+    assert!(
+        ids.keys().any(|k| k == "unet.conv_in.weight"),
+        "{:?}",
+        ids.keys().next()
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    save_pd(dir.path(), &model, &config).unwrap();
+    let (_, loaded) = load_pd(dir.path(), &device).unwrap();
+    assert_ne!(param_ids(&loaded), ids, "loading gives fresh ids");
+    let restored = restore_param_ids(loaded, &ids).unwrap();
+    assert_eq!(param_ids(&restored), ids);
+
+    // The same second step from the original and from the checkpoint + optimiser record.
+    let mut resumed = AdamWConfig::new().init().load_record(optim.to_record());
+    let continued = step(model, &mut optim);
+    let from_checkpoint = step(restored, &mut resumed);
+    let (check, _) = windows(1, 3, &Device::flex());
+    let a = continued.predict(check.clone(), &p[..1], 1, 0).unwrap();
+    let b = from_checkpoint.predict(check, &p[..1], 1, 0).unwrap();
+    assert!(max_abs_diff(a, b) < 1e-6);
+}
+
+#[test]
+fn restoring_ids_names_paths_that_do_not_match() {
+    let model = PedestrianDiffusion::new(&PdConfig::tiny(), &Device::flex()).unwrap();
+    let mut ids = param_ids(&model);
+    ids.remove("unet.conv_out.bias");
+    let err = restore_param_ids(model.clone(), &ids)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no id saved for unet.conv_out.bias"), "{err}");
+    ids.insert("unet.conv_out.bias".into(), 1);
+    ids.insert("unet.extra.weight".into(), 2);
+    let err = restore_param_ids(model, &ids)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no parameter unet.extra.weight"), "{err}");
+}
+
+#[test]
+fn missing_directory_and_files_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let absent = dir.path().join("nope");
+    assert!(load_error(&absent).contains("no such model directory"));
+    saved_tiny(dir.path());
+    fs::remove_file(dir.path().join(WEIGHTS_FILE)).unwrap();
+    let err = load_error(dir.path());
+    assert!(
+        err.contains(WEIGHTS_FILE) && err.contains("missing"),
+        "{err}"
+    );
+    fs::remove_file(dir.path().join(CONFIG_FILE)).unwrap();
+    let err = load_error(dir.path());
+    assert!(
+        err.contains(CONFIG_FILE) && err.contains("missing"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_config_typo_names_the_field_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    saved_tiny(dir.path());
+    let path = dir.path().join(CONFIG_FILE);
+    let text = fs::read_to_string(&path).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.contains("\"default_steps\""))
+        .unwrap()
+        + 1;
+    fs::write(&path, text.replace("\"default_steps\"", "\"default_step\"")).unwrap();
+    let err = load_error(dir.path());
+    assert!(err.contains("default_step`"), "{err}");
+    assert!(err.contains(&format!("{CONFIG_FILE}:{line}:")), "{err}");
+
+    edit_config(dir.path(), |v| {
+        v["default_step"] = serde_json::Value::Null;
+        v.as_object_mut().unwrap().remove("default_step");
+        v["default_steps"] = 1.into();
+        v["vae"]["latent"] = 16.into();
+    });
+    let err = load_error(dir.path());
+    assert!(err.contains("vae.latent 16"), "{err}");
+}
+
+#[test]
+fn mismatched_and_damaged_weights_name_the_tensor() {
+    let dir = tempfile::tempdir().unwrap();
+    saved_tiny(dir.path());
+    edit_config(dir.path(), |v| v["vae"]["hidden"] = 64.into());
+    let err = load_error(dir.path());
+    assert!(err.contains("'vae_encoder.conv.weight'"), "{err}");
+    assert!(
+        err.contains("[32, 6, 16, 8, 2]") && err.contains("[64, 6, 16, 8, 2]"),
+        "{err}"
+    );
+
+    saved_tiny(dir.path());
+    edit_config(dir.path(), |v| v["unet"]["layers_per_block"] = 2.into());
+    let err = load_error(dir.path());
+    assert!(
+        err.contains("missing") && err.contains("unet.down_blocks.0.resnets.1"),
+        "{err}"
+    );
+
+    saved_tiny(dir.path());
+    edit_config(dir.path(), |v| {
+        v["text"] = serde_json::json!({"kind": "none", "context_dim": 32})
+    });
+    let err = load_error(dir.path());
+    assert!(
+        err.contains("not in the configured model") && err.contains("text.Embedded"),
+        "{err}"
+    );
+
+    saved_tiny(dir.path());
+    fs::write(dir.path().join(WEIGHTS_FILE), b"not a safetensors file").unwrap();
+    let err = load_error(dir.path());
+    assert!(
+        err.contains(WEIGHTS_FILE) && err.contains("unreadable"),
+        "{err}"
+    );
+}

@@ -1,0 +1,548 @@
+//! The run configuration: one TOML file with `[data]`, `[model]`, `[train]` (and `[vae]` for the
+//! VAE pre-training), written beside the checkpoints as `config.toml` and `config.json`.
+//!
+//! Every table refuses unknown keys, so that a typo (`lerning_rate`) is an error naming the key
+//! and its line instead of a setting silently left at its default.
+
+use std::path::{Path, PathBuf};
+
+use pdnav_data::prompt::{PromptTemplate, VariantWeighting};
+use pdnav_data::windows::{TRAIN_STRIDE, WINDOW_LENGTH};
+use pdnav_data::OrientationSource;
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+/// The authors' learning rate.
+pub const DEFAULT_LR: f64 = 1e-4;
+/// AdamW's decoupled weight decay.
+pub const DEFAULT_WEIGHT_DECAY: f64 = 0.01;
+/// Gradient clipping: largest global L2 norm of the gradient.
+pub const DEFAULT_CLIP_NORM: f64 = 1.0;
+/// Share of the first stage spent warming the learning rate up linearly from 0.
+pub const DEFAULT_WARMUP_FRACTION: f64 = 0.05;
+/// Validation windows used for the validation metric (a bound on its cost).
+pub const DEFAULT_MAX_VAL_WINDOWS: usize = 512;
+
+/// The whole configuration file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    pub data: DataConfig,
+    #[serde(default)]
+    pub model: ModelConfig,
+    /// PD training (`pdnav train pd`).
+    #[serde(default)]
+    pub train: TrainConfig,
+    /// VAE pre-training (`pdnav train vae`).
+    #[serde(default = "TrainConfig::vae")]
+    pub vae: TrainConfig,
+}
+
+impl RunConfig {
+    /// Reads and checks a TOML configuration; errors name the file, the key and its line.
+    pub fn load(path: &Path) -> Result<RunConfig> {
+        let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
+        let mut config = RunConfig::parse(&text, path)?;
+        config.resolve_paths(path.parent().unwrap_or(Path::new(".")));
+        Ok(config)
+    }
+
+    /// Parses TOML text (`path` is named in errors only) and checks the values.
+    pub fn parse(text: &str, path: &Path) -> Result<RunConfig> {
+        let config: RunConfig =
+            toml::from_str(text).map_err(|e| Error::config(path, e.to_string()))?;
+        config
+            .validate()
+            .map_err(|e| Error::config(path, e.to_string()))?;
+        Ok(config)
+    }
+
+    /// Relative data roots are relative to the configuration file's folder.
+    pub fn resolve_paths(&mut self, base: &Path) {
+        for source in &mut self.data.sources {
+            if source.root.is_relative() {
+                source.root = base.join(&source.root);
+            }
+        }
+        if let Some(vae) = &mut self.model.vae {
+            if vae.is_relative() {
+                *vae = base.join(&*vae);
+            }
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        self.data.validate()?;
+        self.train.validate("train")?;
+        self.vae.validate("vae")
+    }
+
+    /// Writes `config.toml` and `config.json` into `dir`.
+    pub fn write_beside(&self, dir: &Path) -> Result<()> {
+        let toml_text = toml::to_string_pretty(self)
+            .map_err(|e| Error::invalid(format!("cannot write the configuration as TOML: {e}")))?;
+        crate::atomic::write_file(&dir.join("config.toml"), toml_text.as_bytes())?;
+        let json = serde_json::to_string_pretty(self)
+            .map_err(|e| Error::invalid(format!("cannot write the configuration as JSON: {e}")))?;
+        crate::atomic::write_file(&dir.join("config.json"), json.as_bytes())
+    }
+}
+
+/// `[data]`: where the recordings come from and how they are cut.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataConfig {
+    /// One or more data sets (several = the paper's "hybrid" setting).
+    pub sources: Vec<SourceConfig>,
+    /// Samples per window.
+    #[serde(default = "default_window")]
+    pub window: usize,
+    /// Training stride (validation and test windows do not overlap).
+    #[serde(default = "default_stride")]
+    pub stride: usize,
+    /// The paper's random yaw ("North-East rotation") augmentation of training windows.
+    #[serde(default = "yes")]
+    pub yaw_augmentation: bool,
+    /// The spectra's standardisation divisors: the paper's constants or this training set's.
+    #[serde(default)]
+    pub standardization: StandardizationChoice,
+    /// Sentence of the prompt at training and at test time.
+    #[serde(default)]
+    pub prompt_template: PromptTemplate,
+    /// How training draws its prompt variants.
+    #[serde(default)]
+    pub prompt_weighting: VariantWeighting,
+    /// Validation windows scored by the validation metric (evenly spaced when there are more).
+    #[serde(default = "default_max_val_windows")]
+    pub max_val_windows: usize,
+}
+
+fn default_window() -> usize {
+    WINDOW_LENGTH
+}
+fn default_stride() -> usize {
+    TRAIN_STRIDE
+}
+fn default_max_val_windows() -> usize {
+    DEFAULT_MAX_VAL_WINDOWS
+}
+fn yes() -> bool {
+    true
+}
+
+impl DataConfig {
+    /// One source, the paper's window settings.
+    pub fn with_sources(sources: Vec<SourceConfig>) -> DataConfig {
+        DataConfig {
+            sources,
+            window: default_window(),
+            stride: default_stride(),
+            yaw_augmentation: true,
+            standardization: StandardizationChoice::default(),
+            prompt_template: PromptTemplate::default(),
+            prompt_weighting: VariantWeighting::default(),
+            max_val_windows: default_max_val_windows(),
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.sources.is_empty() {
+            return Err(Error::invalid(
+                "[data] needs at least one entry in `sources`",
+            ));
+        }
+        if self.window != WINDOW_LENGTH {
+            return Err(Error::invalid(format!(
+                "[data] window = {}: the network's spectra are built for {WINDOW_LENGTH}-sample windows",
+                self.window
+            )));
+        }
+        if self.stride == 0 || self.max_val_windows == 0 {
+            return Err(Error::invalid(
+                "[data] stride and max_val_windows must be at least 1",
+            ));
+        }
+        for (i, s) in self.sources.iter().enumerate() {
+            s.validate()
+                .map_err(|e| Error::invalid(format!("[data] sources[{i}]: {e}")))?;
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StandardizationChoice {
+    /// The authors' four constants.
+    #[default]
+    Paper,
+    /// Computed from the training windows (see `pdnav_data::windows::Standardization`).
+    Dataset,
+}
+
+/// The kind of a data source: a dataset loader, or the built-in simulator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SourceKind {
+    /// Simulated recordings, written into `root` (RIDI layout) when not there yet.
+    Simulator,
+    Oxiod,
+    Ridi,
+    Ronin,
+    Tlio,
+    Euroc,
+    Phone,
+}
+
+impl SourceKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SourceKind::Simulator => "simulator",
+            SourceKind::Oxiod => "oxiod",
+            SourceKind::Ridi => "ridi",
+            SourceKind::Ronin => "ronin",
+            SourceKind::Tlio => "tlio",
+            SourceKind::Euroc => "euroc",
+            SourceKind::Phone => "phone",
+        }
+    }
+
+    /// Whether the dataset ships split lists that `pdnav_data` reads.
+    pub fn has_split_lists(self) -> bool {
+        matches!(
+            self,
+            SourceKind::Simulator | SourceKind::Ridi | SourceKind::Ronin | SourceKind::Tlio
+        )
+    }
+}
+
+/// One `[[data.sources]]` entry.
+///
+/// Each split is either the dataset's own split list (the default where it has one) or explicit
+/// `train` / `val` / `test` paths relative to `root` (files or sequence folders; an OxIOD folder
+/// stands for every `imuN.csv` + `viN.csv` pair in it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SourceConfig {
+    pub kind: SourceKind,
+    pub root: PathBuf,
+    /// Orientation that rotates the IMU into the world frame; the dataset's default if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationSource>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train: Option<Vec<PathBuf>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub val: Option<Vec<PathBuf>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test: Option<Vec<PathBuf>>,
+    /// Simulator only: minutes of data to simulate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub minutes: Option<f64>,
+    /// Simulator only: the simulation's seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+}
+
+impl SourceConfig {
+    /// A source with its dataset's split lists and default orientation.
+    pub fn new(kind: SourceKind, root: impl Into<PathBuf>) -> SourceConfig {
+        SourceConfig {
+            kind,
+            root: root.into(),
+            orientation: None,
+            train: None,
+            val: None,
+            test: None,
+            minutes: None,
+            seed: None,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        if self.kind != SourceKind::Simulator && (self.minutes.is_some() || self.seed.is_some()) {
+            return Err(Error::invalid(format!(
+                "`minutes` and `seed` are simulator settings, not {} ones",
+                self.kind.name()
+            )));
+        }
+        if !self.kind.has_split_lists() && self.train.is_none() {
+            return Err(Error::invalid(format!(
+                "{} has no split lists: give `train = [...]` (and `val`, `test`) paths relative to root",
+                self.kind.name()
+            )));
+        }
+        if let Some(m) = self.minutes {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(Error::invalid(format!(
+                    "simulator minutes must be positive, got {m}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `[model]`: a named preset, its objective and overrides of any of its settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// `paper`, `small` or `tiny`.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// `diffusion` (PD) or `regression` (the deterministic-regression ablation of the same net).
+    #[serde(default)]
+    pub objective: ObjectiveChoice,
+    /// A pre-trained VAE (a `pdnav train vae` run folder or checkpoint); else `RUN/vae` if it
+    /// exists, else the encoder is trained from scratch with the rest.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vae: Option<PathBuf>,
+    /// Values replacing the preset's (the keys of the model's `config.json`, nested tables
+    /// allowed); unknown keys are errors.
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub overrides: toml::Table,
+}
+
+fn default_preset() -> String {
+    "small".to_string()
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        ModelConfig {
+            preset: default_preset(),
+            objective: ObjectiveChoice::default(),
+            vae: None,
+            overrides: toml::Table::new(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ObjectiveChoice {
+    #[default]
+    Diffusion,
+    Regression,
+}
+
+/// `[train]` / `[vae]`: optimisation, schedule, validation and checkpoints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// Optimiser steps of the first stage; `epochs` instead counts passes over the windows
+    /// (neither: one epoch).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub epochs: Option<usize>,
+    pub batch: usize,
+    pub lr: f64,
+    /// Learning rate at the end of the cosine decay.
+    pub min_lr: f64,
+    /// Share of the first stage's steps used for the linear warm-up.
+    pub warmup: f64,
+    pub weight_decay: f64,
+    /// Largest global gradient norm (0 = no clipping).
+    pub clip: f64,
+    pub seed: u64,
+    /// Exponential moving average of the weights (decay per step), validated and saved as best.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ema: Option<f64>,
+    /// Validate every this many steps (and at the end of every stage).
+    pub validate_every: usize,
+    /// Sampling steps of the validation predictions (as inference runs them).
+    pub val_steps: usize,
+    /// Save `checkpoints/last` every this many steps (and at every validation).
+    pub checkpoint_every: usize,
+    /// Stop after this many validations without improvement (0 = never).
+    pub patience: usize,
+    /// A second stage with reduce-on-plateau after the warm-up + cosine one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stage2: Option<Stage2Config>,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            steps: None,
+            epochs: None,
+            batch: 32,
+            lr: DEFAULT_LR,
+            min_lr: 0.0,
+            warmup: DEFAULT_WARMUP_FRACTION,
+            weight_decay: DEFAULT_WEIGHT_DECAY,
+            clip: DEFAULT_CLIP_NORM,
+            seed: 42,
+            ema: None,
+            validate_every: 200,
+            val_steps: 1,
+            checkpoint_every: 100,
+            patience: 0,
+            stage2: None,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// The VAE pre-training defaults (the authors' learning rate 1e-3).
+    pub fn vae() -> TrainConfig {
+        TrainConfig {
+            lr: 1e-3,
+            ..TrainConfig::default()
+        }
+    }
+
+    fn validate(&self, table: &str) -> Result<()> {
+        let bad = |msg: String| Err(Error::invalid(format!("[{table}] {msg}")));
+        match (self.steps, self.epochs) {
+            (Some(_), Some(_)) => return bad("give `steps` or `epochs`, not both".into()),
+            (Some(0), _) | (_, Some(0)) => return bad("steps / epochs must be at least 1".into()),
+            _ => {}
+        }
+        if self.batch == 0 || self.validate_every == 0 || self.checkpoint_every == 0 {
+            return bad("batch, validate_every and checkpoint_every must be at least 1".into());
+        }
+        if !(self.lr.is_finite() && self.lr > 0.0) || !(self.min_lr >= 0.0 && self.min_lr <= self.lr)
+        {
+            return bad(format!(
+                "need lr > 0 and 0 <= min_lr <= lr, got lr {} and min_lr {}",
+                self.lr, self.min_lr
+            ));
+        }
+        if !(0.0..1.0).contains(&self.warmup) {
+            return bad(format!("warmup is a fraction in [0, 1), got {}", self.warmup));
+        }
+        if !(self.weight_decay >= 0.0 && self.clip >= 0.0) {
+            return bad("weight_decay and clip must be >= 0".into());
+        }
+        if let Some(d) = self.ema {
+            if !(0.0..1.0).contains(&d) {
+                return bad(format!("ema is a decay in [0, 1), got {d}"));
+            }
+        }
+        if !(1..=pdnav_model::diffusion::MAX_INFERENCE_STEPS).contains(&self.val_steps) {
+            return bad(format!(
+                "val_steps must be in 1..={}, got {}",
+                pdnav_model::diffusion::MAX_INFERENCE_STEPS,
+                self.val_steps
+            ));
+        }
+        if let Some(s) = &self.stage2 {
+            s.validate().or_else(|e| bad(format!("stage2: {e}")))?;
+        }
+        Ok(())
+    }
+}
+
+/// `[train.stage2]`: reduce-on-plateau after the first stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stage2Config {
+    pub steps: usize,
+    /// Learning rate at the start of the stage.
+    pub lr: f64,
+    /// Multiplier applied when the validation metric stalls.
+    #[serde(default = "default_factor")]
+    pub factor: f64,
+    /// Validations without improvement before the learning rate is reduced.
+    #[serde(default = "default_plateau_patience")]
+    pub patience: usize,
+    #[serde(default)]
+    pub min_lr: f64,
+}
+
+fn default_factor() -> f64 {
+    0.5
+}
+fn default_plateau_patience() -> usize {
+    2
+}
+
+impl Stage2Config {
+    fn validate(&self) -> Result<()> {
+        if self.steps == 0
+            || !(self.lr.is_finite() && self.lr > 0.0)
+            || !(self.factor > 0.0 && self.factor < 1.0)
+            || !(self.min_lr >= 0.0)
+        {
+            return Err(Error::invalid(format!(
+                "need steps >= 1, lr > 0, 0 < factor < 1 and min_lr >= 0, got {self:?}"
+            )));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+[data]
+sources = [{ kind = "simulator", root = "sim", minutes = 2.0 }]
+[train]
+steps = 10
+"#;
+
+    #[test]
+    fn minimal_file_gets_the_paper_defaults() {
+        let c = RunConfig::parse(MINIMAL, Path::new("run.toml")).unwrap();
+        assert_eq!(c.data.window, 100);
+        assert_eq!(c.data.stride, 33);
+        assert_eq!(c.train.steps, Some(10));
+        assert_eq!(c.train.lr, 1e-4);
+        assert_eq!(c.train.weight_decay, 0.01);
+        assert_eq!(c.train.clip, 1.0);
+        assert_eq!(c.vae.lr, 1e-3);
+        assert_eq!(c.model.preset, "small");
+    }
+
+    #[test]
+    fn typos_name_the_key_and_line() {
+        let text = MINIMAL.replace("steps = 10", "steps = 10\nlerning_rate = 1e-3");
+        let e = RunConfig::parse(&text, Path::new("run.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("run.toml") && e.contains("lerning_rate"), "{e}");
+        assert!(e.contains("line 6"), "{e}");
+        let text = MINIMAL.replace("minutes", "minuts");
+        let e = RunConfig::parse(&text, Path::new("run.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("minuts"), "{e}");
+    }
+
+    #[test]
+    fn inconsistent_values_are_refused() {
+        let both = MINIMAL.replace("steps = 10", "steps = 10\nepochs = 2");
+        let e = RunConfig::parse(&both, Path::new("r.toml")).unwrap_err().to_string();
+        assert!(e.contains("not both"), "{e}");
+        let oxiod = r#"
+[data]
+sources = [{ kind = "oxiod", root = "ox" }]
+"#;
+        let e = RunConfig::parse(oxiod, Path::new("r.toml")).unwrap_err().to_string();
+        assert!(e.contains("no split lists") && e.contains("sources[0]"), "{e}");
+        let warm = MINIMAL.replace("steps = 10", "steps = 10\nwarmup = 1.5");
+        assert!(RunConfig::parse(&warm, Path::new("r.toml")).is_err());
+    }
+
+    #[test]
+    fn written_configuration_reads_back() {
+        let c = RunConfig::parse(MINIMAL, Path::new("run.toml")).unwrap();
+        let d = tempfile::tempdir().unwrap();
+        c.write_beside(d.path()).unwrap();
+        let back = RunConfig::parse(
+            &std::fs::read_to_string(d.path().join("config.toml")).unwrap(),
+            Path::new("config.toml"),
+        )
+        .unwrap();
+        assert_eq!(back, c);
+        let json: RunConfig = serde_json::from_str(
+            &std::fs::read_to_string(d.path().join("config.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json, c);
+    }
+}

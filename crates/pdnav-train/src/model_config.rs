@@ -1,0 +1,114 @@
+//! The model a run trains: `[model]`'s preset, its objective and its overrides, and the
+//! standardisation chosen in `[data]`, resolved into one [`PdConfig`].
+//!
+//! Overrides are merged key by key into the preset's own serialised form, so any setting of the
+//! model's `config.json` can be changed from the run's TOML, and a key the preset does not have is
+//! an error naming its full path (`model.overrides.unet.blok_out_channels`).
+
+use pdnav_data::windows::{Standardization as DataStandardization, Window, PAPER_STD_SCALING};
+use pdnav_model::pedestrian_diffusion::PdConfig;
+use pdnav_model::spectra::Standardization;
+use serde_json::Value;
+
+use crate::config::{ModelConfig, ObjectiveChoice, StandardizationChoice};
+use crate::{Error, Result};
+
+/// The model of `[model]`, with standardisation divisors `standardization`.
+pub fn resolve(model: &ModelConfig, standardization: Standardization) -> Result<PdConfig> {
+    let mut config = PdConfig::by_name(&model.preset)?;
+    if model.objective == ObjectiveChoice::Regression {
+        config = config.regression();
+    }
+    config.standardization = standardization;
+    if !model.overrides.is_empty() {
+        let mut value = serde_json::to_value(&config)
+            .map_err(|e| Error::invalid(format!("cannot serialise model '{}': {e}", config.name)))?;
+        let overrides = serde_json::to_value(&model.overrides)
+            .map_err(|e| Error::invalid(format!("[model] overrides: {e}")))?;
+        merge(&mut value, &overrides, "model.overrides")?;
+        config = serde_json::from_value(value)
+            .map_err(|e| Error::invalid(format!("[model] overrides give an invalid model: {e}")))?;
+    }
+    config.validate()?;
+    Ok(config)
+}
+
+/// The divisors `[data] standardization` asks for: the paper's, or those of `windows`.
+pub fn standardization<'a>(
+    choice: StandardizationChoice,
+    windows: impl IntoIterator<Item = &'a Window>,
+) -> Result<Standardization> {
+    Ok(match choice {
+        StandardizationChoice::Paper => Standardization::paper(),
+        StandardizationChoice::Dataset => {
+            let s = DataStandardization::from_windows(
+                windows,
+                &pdnav_core::signal::Stft::paper(),
+                PAPER_STD_SCALING,
+            )?;
+            Standardization {
+                acc: f64::from(s.acc),
+                gyro: f64::from(s.gyro),
+                vel: f64::from(s.vel),
+                ang_vel: f64::from(s.ang_vel),
+            }
+        }
+    })
+}
+
+/// Replaces the leaves of `base` named in `overrides`; tables merge recursively.
+fn merge(base: &mut Value, overrides: &Value, path: &str) -> Result<()> {
+    match (base, overrides) {
+        (Value::Object(b), Value::Object(o)) => {
+            for (key, value) in o {
+                let here = format!("{path}.{key}");
+                match b.get_mut(key) {
+                    Some(slot) if slot.is_object() && value.is_object() => {
+                        merge(slot, value, &here)?
+                    }
+                    Some(slot) => *slot = value.clone(),
+                    None => {
+                        let known: Vec<&String> = b.keys().collect();
+                        return Err(Error::invalid(format!(
+                            "unknown key {here} (the model has {known:?} here)"
+                        )));
+                    }
+                }
+            }
+            Ok(())
+        }
+        (b, o) => {
+            *b = o.clone();
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model(preset: &str, overrides: &str) -> ModelConfig {
+        ModelConfig {
+            preset: preset.into(),
+            overrides: toml::from_str(overrides).unwrap(),
+            ..ModelConfig::default()
+        }
+    }
+
+    #[test]
+    fn presets_objectives_and_overrides() {
+        let c = resolve(&model("tiny", ""), Standardization::paper()).unwrap();
+        assert_eq!(c.name, "tiny");
+        let mut m = model("tiny", "default_steps = 5");
+        m.objective = ObjectiveChoice::Regression;
+        let c = resolve(&m, Standardization::paper()).unwrap();
+        assert_eq!(c.default_steps, 5);
+        assert_eq!(c.name, "tiny-regression");
+        let e = resolve(&model("tiny", "[unet]\nblok = 3"), Standardization::paper())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("model.overrides.unet.blok"), "{e}");
+        assert!(resolve(&model("huge", ""), Standardization::paper()).is_err());
+    }
+}

@@ -1,0 +1,223 @@
+//! `pdnav train vae` and `pdnav train pd`: from a [`RunConfig`] to a trained run folder.
+//!
+//! Both load the configured sources (simulating a simulator source first), cut the windows,
+//! resolve the model and hand a [`Task`](crate::trainer::Task) to the training loop. The VAE run
+//! lives in `RUN/vae/`; a PD run in `RUN/` picks its encoder up from there (or from
+//! `[model] vae`).
+
+use std::path::{Path, PathBuf};
+
+use burn::prelude::*;
+use pdnav_model::pedestrian_diffusion::PdConfig;
+use pdnav_model::vae::VaeEncoder;
+
+use crate::config::RunConfig;
+use crate::samples::{SampleBatch, TrainingSet, ValidationSet};
+use crate::sources::{load_split, prepare, RunSplit, SourcedRecording};
+use crate::trainer::{train, TrainOptions, TrainOutcome};
+use crate::vae_task::{load_vae_encoder, VaeTask};
+use crate::{model_config, Error, Result};
+
+/// Folder of the VAE pre-training inside a run folder.
+pub const VAE_RUN_DIR: &str = "vae";
+
+/// The data of a training run.
+#[derive(Debug)]
+pub struct PreparedData {
+    pub train: Vec<SourcedRecording>,
+    pub val: Vec<SourcedRecording>,
+    pub train_set: TrainingSet,
+    pub val_batches: Vec<SampleBatch>,
+}
+
+/// What a training command did.
+#[derive(Debug, Clone)]
+pub struct TrainReport {
+    pub run_dir: PathBuf,
+    pub outcome: TrainOutcome,
+    pub train_windows: usize,
+    pub val_windows: usize,
+    pub model_name: String,
+}
+
+/// Loads the training and validation splits of every source and cuts their windows.
+pub fn prepare_data(config: &RunConfig, batch: usize, verbose: bool) -> Result<PreparedData> {
+    for source in &config.data.sources {
+        prepare(source, &mut |done, total| {
+            if verbose {
+                eprint!("\rsimulating {} ({done}/{total})   ", source.root.display());
+            }
+        })?;
+    }
+    if verbose && config.data.sources.iter().any(|s| s.kind == crate::config::SourceKind::Simulator) {
+        eprintln!();
+    }
+    let load = |split: RunSplit| {
+        load_split(&config.data.sources, split, &mut |done, total, path| {
+            if verbose {
+                eprint!("\rloading {} {done}/{total}: {}   ", split.name(), path.display());
+                if done == total {
+                    eprintln!();
+                }
+            }
+        })
+    };
+    let train = load(RunSplit::Train)?;
+    let val = load(RunSplit::Val)?;
+    if train.is_empty() {
+        return Err(Error::invalid("[data] the training split is empty"));
+    }
+    if val.is_empty() {
+        return Err(Error::invalid(
+            "[data] the validation split is empty: best-checkpoint selection needs validation \
+             sequences (give `val = [...]` in a source)",
+        ));
+    }
+    let train_set = TrainingSet::new(&train, &config.data)?;
+    let val_set = ValidationSet::new(&val, &config.data)?;
+    if val_set.is_empty() {
+        return Err(Error::invalid(
+            "[data] the validation recordings hold no complete window",
+        ));
+    }
+    let val_batches = val_set.batches(batch)?;
+    if verbose {
+        eprintln!(
+            "{} training windows from {} recordings, {} validation windows from {}",
+            train_set.len(),
+            train.len(),
+            val_set.len(),
+            val.len()
+        );
+    }
+    Ok(PreparedData {
+        train,
+        val,
+        train_set,
+        val_batches,
+    })
+}
+
+/// The model of the run (the preset, its overrides and the standardisation).
+pub fn run_model(config: &RunConfig, data: &PreparedData) -> Result<PdConfig> {
+    let standardization =
+        model_config::standardization(config.data.standardization, data.train_set.windows())?;
+    model_config::resolve(&config.model, standardization)
+}
+
+/// Pre-trains the VAE of the run's model into `RUN/vae`.
+pub fn train_vae(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> Result<TrainReport> {
+    let dir = run_dir.join(VAE_RUN_DIR);
+    start_run(config, &dir, options.resume)?;
+    let data = prepare_data(config, config.vae.batch, options.progress)?;
+    let model = run_model(config, &data)?;
+    let mut task = VaeTask::new(model.vae, model.standardization)?;
+    let outcome = train(
+        &mut task,
+        &data.train_set,
+        &data.val_batches,
+        &config.vae,
+        &dir,
+        options,
+    )?;
+    Ok(report(dir, outcome, &data, model.name))
+}
+
+/// Trains PD (or its regression ablation) into `run_dir`.
+pub fn train_pd(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> Result<TrainReport> {
+    start_run(config, run_dir, options.resume)?;
+    let data = prepare_data(config, config.train.batch, options.progress)?;
+    let model = run_model(config, &data)?;
+    let encoder = pretrained_encoder(config, run_dir, &model)?;
+    if options.progress {
+        match &encoder {
+            Some((path, _)) => eprintln!("VAE encoder: {}", path.display()),
+            None => eprintln!("VAE encoder: none pre-trained (frozen at its initialisation)"),
+        }
+    }
+    let name = model.name.clone();
+    let mut task = crate::pd_task::PdTask::new(model, encoder.map(|e| e.1))?;
+    let outcome = train(
+        &mut task,
+        &data.train_set,
+        &data.val_batches,
+        &config.train,
+        run_dir,
+        options,
+    )?;
+    Ok(report(run_dir.to_path_buf(), outcome, &data, name))
+}
+
+/// The VAE encoder PD starts from: `[model] vae`, else `RUN/vae` when it holds a trained VAE.
+fn pretrained_encoder(
+    config: &RunConfig,
+    run_dir: &Path,
+    model: &PdConfig,
+) -> Result<Option<(PathBuf, VaeEncoder)>> {
+    let candidate = match &config.model.vae {
+        Some(path) => path.clone(),
+        None => {
+            let dir = run_dir.join(VAE_RUN_DIR);
+            if crate::checkpoint::resolve_model_dir(&dir).is_err() {
+                return Ok(None);
+            }
+            dir
+        }
+    };
+    let dir = crate::checkpoint::resolve_model_dir(&candidate)?;
+    let (vae, encoder) = load_vae_encoder(&dir, &Device::flex())?;
+    if vae != model.vae {
+        return Err(Error::checkpoint(
+            &dir,
+            format!(
+                "this VAE ({vae:?}) does not fit model '{}' (its VAE is {:?})",
+                model.name, model.vae
+            ),
+        ));
+    }
+    Ok(Some((dir, encoder)))
+}
+
+/// Writes the configuration into a fresh run folder, or checks it against a resumed one's.
+fn start_run(config: &RunConfig, dir: &Path, resume: bool) -> Result<()> {
+    let saved = dir.join("config.json");
+    if resume && saved.is_file() {
+        let text = std::fs::read_to_string(&saved).map_err(Error::io(&saved))?;
+        let before: RunConfig = serde_json::from_str(&text)
+            .map_err(|e| Error::config(&saved, format!("does not parse: {e}")))?;
+        if before != *config {
+            return Err(Error::config(
+                &saved,
+                "the run was started with another configuration; resume it with the same file \
+                 (see this config.json / config.toml)",
+            ));
+        }
+        return Ok(());
+    }
+    if !resume {
+        if let Some(last) = crate::checkpoint::RunDir::new(dir).existing_last()? {
+            return Err(Error::checkpoint(
+                &last,
+                "the run folder already holds a checkpoint: pass --resume to continue it, or \
+                 choose another folder",
+            ));
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    config.write_beside(dir)
+}
+
+fn report(
+    run_dir: PathBuf,
+    outcome: TrainOutcome,
+    data: &PreparedData,
+    model_name: String,
+) -> TrainReport {
+    TrainReport {
+        run_dir,
+        outcome,
+        train_windows: data.train_set.len(),
+        val_windows: data.val_batches.iter().map(|b| b.size).sum(),
+        model_name,
+    }
+}

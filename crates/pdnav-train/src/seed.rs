@@ -1,0 +1,54 @@
+//! Seeds derived from the run's seed: one independent stream per use (window order, yaw,
+//! prompts, diffusion noise, ...) and per index (epoch or step), so that any step's randomness can
+//! be recreated on its own, which is what makes a resumed run identical to an uninterrupted one.
+
+/// What a derived seed is used for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    WindowOrder = 1,
+    Yaw = 2,
+    Prompt = 3,
+    /// Randomness inside the model's training loss (timesteps, noise, latent draws).
+    Model = 4,
+    /// The initial weights.
+    Init = 5,
+    /// Sampling noise of validation and inference predictions.
+    Sampling = 6,
+}
+
+/// A seed for (`seed`, `stream`, `index`), mixed with SplitMix64 so that neighbouring indices
+/// give unrelated streams.
+pub fn derive_seed(seed: u64, stream: Stream, index: u64) -> u64 {
+    let mut x = splitmix(seed ^ splitmix(stream as u64));
+    x = splitmix(x ^ index);
+    x
+}
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streams_and_indices_give_distinct_reproducible_seeds() {
+        let a = derive_seed(42, Stream::Yaw, 0);
+        assert_eq!(a, derive_seed(42, Stream::Yaw, 0));
+        let all = [
+            a,
+            derive_seed(42, Stream::Yaw, 1),
+            derive_seed(42, Stream::Prompt, 0),
+            derive_seed(43, Stream::Yaw, 0),
+        ];
+        for i in 0..all.len() {
+            for j in i + 1..all.len() {
+                assert_ne!(all[i], all[j]);
+            }
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! Data sources: which sequences of which data sets make up each split, and loading them.
+//!
+//! A run may mix any number of sources (the paper's "hybrid" setting); each has its loader, its
+//! orientation source and either its dataset's split lists or explicit paths. The simulator is a
+//! source like the others: its data set is written into `root` (RIDI layout with split lists)
+//! when it is not there yet, and read back by the RIDI loader.
+
+use std::path::{Path, PathBuf};
+
+use pdnav_data::loaders::detect::{oxiod_pairs, oxiod_partner};
+use pdnav_data::loaders::split::{split_list, Split};
+use pdnav_data::simulator::{simulate_dataset, SimulationConfig};
+use pdnav_data::{Format, LoadOptions, Recording};
+
+use crate::config::{SourceConfig, SourceKind};
+use crate::{Error, Result};
+
+/// Minutes simulated when a simulator source does not say.
+pub const DEFAULT_SIMULATED_MINUTES: f64 = 10.0;
+
+/// The three splits a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RunSplit {
+    Train,
+    Val,
+    Test,
+}
+
+impl RunSplit {
+    pub fn name(self) -> &'static str {
+        match self {
+            RunSplit::Train => "train",
+            RunSplit::Val => "val",
+            RunSplit::Test => "test",
+        }
+    }
+}
+
+/// A loaded sequence and where it came from.
+#[derive(Debug, Clone)]
+pub struct SourcedRecording {
+    /// Index of its source in `[data] sources`.
+    pub source: usize,
+    /// The data set's name as the paper writes it (OxIOD, RIDI, ...; "Simulated" for the
+    /// simulator).
+    pub dataset: String,
+    pub path: PathBuf,
+    pub recording: Recording,
+}
+
+impl SourceKind {
+    /// The loader that reads this kind.
+    pub fn format(self) -> Format {
+        match self {
+            SourceKind::Simulator | SourceKind::Ridi => Format::Ridi,
+            SourceKind::Oxiod => Format::Oxiod,
+            SourceKind::Ronin => Format::Ronin,
+            SourceKind::Tlio => Format::Tlio,
+            SourceKind::Euroc => Format::Euroc,
+            SourceKind::Phone => Format::Phone,
+        }
+    }
+
+    /// The name reports group results under.
+    pub fn dataset_name(self) -> &'static str {
+        match self {
+            SourceKind::Simulator => "Simulated",
+            other => other.format().dataset_name(),
+        }
+    }
+}
+
+/// Simulates the data set of a simulator source into its root (resuming an interrupted
+/// simulation; a no-op when it is complete). Other sources are left alone.
+pub fn prepare(source: &SourceConfig, progress: &mut dyn FnMut(usize, usize)) -> Result<()> {
+    if source.kind != SourceKind::Simulator {
+        return Ok(());
+    }
+    let config = simulation_config(source);
+    simulate_dataset(&config, &source.root, &mut |p| progress(p.index + 1, p.total))?;
+    Ok(())
+}
+
+/// The simulation a simulator source asks for.
+pub fn simulation_config(source: &SourceConfig) -> SimulationConfig {
+    SimulationConfig {
+        minutes: source.minutes.unwrap_or(DEFAULT_SIMULATED_MINUTES),
+        seed: source.seed.unwrap_or(0),
+        ..SimulationConfig::default()
+    }
+}
+
+/// The sequence paths of `split` in `source`, in a fixed order.
+pub fn sequence_paths(source: &SourceConfig, split: RunSplit) -> Result<Vec<PathBuf>> {
+    let explicit = match split {
+        RunSplit::Train => &source.train,
+        RunSplit::Val => &source.val,
+        RunSplit::Test => &source.test,
+    };
+    if let Some(paths) = explicit {
+        let mut out = Vec::new();
+        for p in paths {
+            out.extend(expand(source.kind, &source.root.join(p))?);
+        }
+        return Ok(out);
+    }
+    if !source.kind.has_split_lists() {
+        // Only train is required for datasets without lists; a missing val/test is empty.
+        return Ok(Vec::new());
+    }
+    let list_split = match (source.kind, split) {
+        (_, RunSplit::Train) => Split::Train,
+        (_, RunSplit::Val) => Split::Val,
+        (SourceKind::Ronin, RunSplit::Test) => Split::TestSeen,
+        (_, RunSplit::Test) => Split::Test,
+    };
+    Ok(split_list(source.kind.format(), &source.root, list_split)?.require_all()?)
+}
+
+/// An explicit path: itself, or for OxIOD a folder standing for every pair below it.
+fn expand(kind: SourceKind, path: &Path) -> Result<Vec<PathBuf>> {
+    if !path.exists() {
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file or folder"),
+        });
+    }
+    if kind != SourceKind::Oxiod || !path.is_dir() || oxiod_partner(path).is_some() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let mut found = Vec::new();
+    collect_oxiod_pairs(path, &mut found)?;
+    if found.is_empty() {
+        return Err(Error::Data(pdnav_data::Error::file(
+            path,
+            "no OxIOD imuN.csv with its viN.csv in this folder or below it",
+        )));
+    }
+    Ok(found)
+}
+
+fn collect_oxiod_pairs(dir: &Path, found: &mut Vec<PathBuf>) -> Result<()> {
+    found.extend(oxiod_pairs(dir)?);
+    let mut subdirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(Error::io(dir))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    subdirs.sort();
+    for sub in subdirs {
+        collect_oxiod_pairs(&sub, found)?;
+    }
+    Ok(())
+}
+
+/// Loads every sequence of `split` from all sources, in source then list order. `progress`
+/// gets (done, total, path) after each one.
+pub fn load_split(
+    sources: &[SourceConfig],
+    split: RunSplit,
+    progress: &mut dyn FnMut(usize, usize, &Path),
+) -> Result<Vec<SourcedRecording>> {
+    let mut planned = Vec::new();
+    for (i, source) in sources.iter().enumerate() {
+        for path in sequence_paths(source, split)? {
+            planned.push((i, path));
+        }
+    }
+    let total = planned.len();
+    let mut out = Vec::with_capacity(total);
+    for (done, (i, path)) in planned.into_iter().enumerate() {
+        let source = &sources[i];
+        let options = LoadOptions {
+            orientation: source.orientation,
+        };
+        let recording = pdnav_data::load(&path, Some(source.kind.format()), &options)?;
+        progress(done + 1, total, &path);
+        out.push(SourcedRecording {
+            source: i,
+            dataset: source.kind.dataset_name().to_string(),
+            path,
+            recording,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn explicit_paths_must_exist_and_lists_are_required_without_split_files() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = SourceConfig::new(SourceKind::Oxiod, d.path());
+        s.train = Some(vec![PathBuf::from("nope/imu1.csv")]);
+        let e = sequence_paths(&s, RunSplit::Train).unwrap_err().to_string();
+        assert!(e.contains("nope/imu1.csv"), "{e}");
+        assert!(sequence_paths(&s, RunSplit::Val).unwrap().is_empty());
+
+        // A folder expands to the pairs below it, sorted.
+        let leaf = d.path().join("handheld/data1/syn");
+        std::fs::create_dir_all(&leaf).unwrap();
+        for n in [2, 1] {
+            std::fs::write(leaf.join(format!("imu{n}.csv")), "").unwrap();
+            std::fs::write(leaf.join(format!("vi{n}.csv")), "").unwrap();
+        }
+        s.train = Some(vec![PathBuf::from("handheld")]);
+        let p = sequence_paths(&s, RunSplit::Train).unwrap();
+        assert_eq!(p, vec![leaf.join("imu1.csv"), leaf.join("imu2.csv")]);
+        s.train = Some(vec![PathBuf::from(".")]);
+        std::fs::create_dir_all(d.path().join("empty")).unwrap();
+        s.train = Some(vec![PathBuf::from("empty")]);
+        let e = sequence_paths(&s, RunSplit::Train).unwrap_err().to_string();
+        assert!(e.contains("no OxIOD"), "{e}");
+    }
+}

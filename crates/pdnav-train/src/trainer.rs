@@ -1,0 +1,409 @@
+//! The training loop shared by the VAE pre-training and PD: AdamW with gradient clipping, the
+//! warm-up + cosine (+ plateau) schedule, optional EMA, periodic validation with best-checkpoint
+//! selection and early stopping, atomic checkpoints, resume and Ctrl-C.
+//!
+//! A [`Task`] says what a model is, how its loss and its validation metric are computed and how
+//! it is saved; the loop owns everything else. Every random draw of step `k` is seeded from the
+//! run's seed and `k` (see [`crate::seed`]), and the optimiser state is restored exactly, so a
+//! resumed run continues the uninterrupted one.
+
+use std::path::Path;
+use std::time::Instant;
+
+use burn::grad_clipping::GradientClippingConfig;
+use burn::module::Module;
+use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+use indicatif::{ProgressBar, ProgressStyle};
+use pdnav_model::pedestrian_diffusion::{param_ids, restore_param_ids};
+
+use crate::checkpoint::{
+    write_best, BestRecord, RunDir, TrainState, EMA_DIR, OPTIMIZER_FILE, STATE_FILE, STATE_FORMAT,
+};
+use crate::config::TrainConfig;
+use crate::metrics_log::{MetricsLog, MetricsRecord};
+use crate::samples::{SampleBatch, TrainingSet};
+use crate::schedule::LrSchedule;
+use crate::seed::{derive_seed, Stream};
+use crate::{ema, interrupt, Error, Result};
+
+/// A training loss: the scalar to minimise and named parts for the log.
+pub struct StepLoss {
+    pub total: Tensor<1>,
+    pub parts: Vec<(String, f64)>,
+}
+
+/// A validation result: lower `metric` is better.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Validation {
+    pub metric: f64,
+    pub parts: Vec<(String, f64)>,
+}
+
+/// What the loop trains.
+pub trait Task {
+    type Model: Module + Clone + std::fmt::Debug + 'static;
+
+    /// `vae` or `pd`, recorded in checkpoints.
+    fn kind(&self) -> &'static str;
+    /// A freshly initialised model on `device` (the autodiff device).
+    fn init(&self, device: &Device) -> Result<Self::Model>;
+    /// The loss of a batch; all randomness must come from `seed`.
+    fn loss(
+        &mut self,
+        model: &Self::Model,
+        batch: &SampleBatch,
+        seed: u64,
+        device: &Device,
+    ) -> Result<StepLoss>;
+    /// The validation metric of a model without autodiff on `device`, computed the way
+    /// inference runs (`steps` sampling steps, noise from `seed`).
+    fn validate(
+        &mut self,
+        model: &Self::Model,
+        batches: &[SampleBatch],
+        steps: usize,
+        seed: u64,
+        device: &Device,
+    ) -> Result<Validation>;
+    /// Writes `model.safetensors` and the model's `config.json` into `dir`.
+    fn save(&self, model: &Self::Model, dir: &Path) -> Result<()>;
+    /// Reads what [`Task::save`] wrote; clear errors for missing, corrupt or mismatched files.
+    fn load(&self, dir: &Path, device: &Device) -> Result<Self::Model>;
+    /// State the task keeps between steps (checkpointed).
+    fn state(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+    fn restore(&mut self, _state: &serde_json::Value) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// How to run the loop.
+#[derive(Debug, Clone, Default)]
+pub struct TrainOptions {
+    /// Continue from `checkpoints/last` (an error if there is none).
+    pub resume: bool,
+    /// Show a progress bar.
+    pub progress: bool,
+    /// Stop (saving a checkpoint, as Ctrl-C does) once this many steps are done.
+    pub stop_after: Option<usize>,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainOutcome {
+    /// Optimiser steps completed (in total, over every resume).
+    pub steps: usize,
+    pub total_steps: usize,
+    pub best: Option<BestRecord>,
+    /// Interrupted (Ctrl-C or `stop_after`): resume to continue.
+    pub interrupted: bool,
+    pub stopped_early: bool,
+    /// Wall time of this invocation.
+    pub elapsed_s: f64,
+    /// Steps per second in this invocation.
+    pub steps_per_s: f64,
+}
+
+/// The first-stage step count of `config` for `windows` training windows.
+pub fn stage1_steps(config: &TrainConfig, set: &TrainingSet) -> usize {
+    match (config.steps, config.epochs) {
+        (Some(s), _) => s,
+        (None, e) => e.unwrap_or(1) * set.batches_per_epoch(config.batch),
+    }
+}
+
+/// Trains `task` on `train` (validating on `val`) into `run_dir`.
+pub fn train<T: Task>(
+    task: &mut T,
+    train: &TrainingSet,
+    val: &[SampleBatch],
+    config: &TrainConfig,
+    run_dir: &Path,
+    options: &TrainOptions,
+) -> Result<TrainOutcome> {
+    let started = Instant::now();
+    let run = RunDir::new(run_dir);
+    let device = Device::flex().autodiff();
+    let inner = Device::flex();
+    let mut optim = optimizer(config);
+    let (mut model, mut state, mut average) = match (options.resume, run.existing_last()?) {
+        (true, Some(last)) => {
+            let (model, state, average, restored) = resume(task, &last, config, &device, &inner)?;
+            optim = optim.load_record(restored);
+            (model, state, average)
+        }
+        (true, None) => {
+            return Err(Error::checkpoint(
+                &run.last(),
+                "--resume: no checkpoint to resume from (state.json missing)",
+            ))
+        }
+        (false, Some(last)) => {
+            return Err(Error::checkpoint(
+                &last,
+                "the run folder already holds a checkpoint: pass --resume to continue it, or \
+                 choose another folder",
+            ))
+        }
+        (false, None) => {
+            device.seed(derive_seed(config.seed, Stream::Init, 0));
+            let model = task.init(&device)?;
+            let state = TrainState {
+                format: STATE_FORMAT,
+                task: task.kind().to_string(),
+                step: 0,
+                seed: config.seed,
+                batch: config.batch,
+                schedule: LrSchedule::new(config, stage1_steps(config, train)),
+                best: None,
+                since_best: 0,
+                finished: false,
+                stopped_early: false,
+                param_ids: param_ids(&model),
+                task_state: serde_json::Value::Null,
+            };
+            let average = config.ema.map(|_| model.valid());
+            (model, state, average)
+        }
+    };
+    std::fs::create_dir_all(run_dir).map_err(Error::io(run_dir))?;
+    let mut log = MetricsLog::open(run_dir, state.step)?;
+    let total = state.schedule.total_steps();
+    let per_epoch = train.batches_per_epoch(config.batch);
+    let bar = progress_bar(options.progress, total, state.step, task.kind());
+    interrupt::install();
+    let start_step = state.step;
+    let mut interrupted = false;
+
+    while state.step < total && !state.finished {
+        let step = state.step;
+        let lr = state.schedule.lr(step);
+        let batch = train.batch(config.seed, step, config.batch)?;
+        let loss_seed = derive_seed(config.seed, Stream::Model, step as u64);
+        device.seed(loss_seed);
+        let loss = task.loss(&model, &batch, loss_seed, &device)?;
+        let value = scalar(&loss.total)?;
+        if !value.is_finite() {
+            return Err(Error::invalid(format!(
+                "training loss is {value} at step {step} (lr {lr:.3e}); the last checkpoint is intact"
+            )));
+        }
+        let grads = GradientsParams::from_grads(loss.total.backward(), &model);
+        model = optim.step(lr, model, grads);
+        if let (Some(decay), Some(avg)) = (config.ema, average.take()) {
+            average = Some(ema::update(avg, &model.valid(), decay));
+        }
+        state.step += 1;
+        let epoch = step / per_epoch;
+        log.write(&MetricsRecord {
+            kind: "train".into(),
+            step: state.step,
+            epoch,
+            lr,
+            value,
+            parts: loss.parts,
+            elapsed_s: started.elapsed().as_secs_f64(),
+        })?;
+        bar.set_position(state.step as u64);
+        bar.set_message(format!("loss {value:.4} lr {lr:.2e} epoch {epoch}"));
+
+        let stage_end = state.step == state.schedule.stage1_steps || state.step == total;
+        let validated = state.step % config.validate_every == 0 || stage_end;
+        if validated {
+            let evaluated = average.clone().unwrap_or_else(|| model.valid());
+            let v = task.validate(
+                &evaluated,
+                val,
+                config.val_steps,
+                derive_seed(config.seed, Stream::Sampling, 0),
+                &inner,
+            )?;
+            log.write(&MetricsRecord {
+                kind: "val".into(),
+                step: state.step,
+                epoch,
+                lr,
+                value: v.metric,
+                parts: v.parts.clone(),
+                elapsed_s: started.elapsed().as_secs_f64(),
+            })?;
+            bar.println(format!(
+                "[{}] step {}/{total}: validation {:.5}{}",
+                task.kind(),
+                state.step,
+                v.metric,
+                if state.best.as_ref().is_none_or(|b| v.metric < b.metric) {
+                    " (best)"
+                } else {
+                    ""
+                }
+            ));
+            state.schedule.on_validation(state.step - 1, v.metric);
+            if state.best.as_ref().is_none_or(|b| v.metric < b.metric) {
+                let best = BestRecord {
+                    step: state.step,
+                    metric: v.metric,
+                    parts: v.parts,
+                };
+                crate::atomic::replace_dir(&run.best(), |dir| {
+                    task.save(&evaluated, dir)?;
+                    write_best(dir, &best)
+                })?;
+                state.best = Some(best);
+                state.since_best = 0;
+            } else {
+                state.since_best += 1;
+                if config.patience > 0 && state.since_best >= config.patience {
+                    state.stopped_early = true;
+                    state.finished = true;
+                    bar.println(format!(
+                        "[{}] early stop: {} validations without improvement",
+                        task.kind(),
+                        state.since_best
+                    ));
+                }
+            }
+        }
+        if state.step == total {
+            state.finished = true;
+        }
+        let stop_requested =
+            interrupt::requested() || options.stop_after.is_some_and(|s| state.step >= s);
+        if validated || state.finished || stop_requested || state.step % config.checkpoint_every == 0
+        {
+            save_last(task, &run, &model, average.as_ref(), &optim, &mut state)?;
+        }
+        if stop_requested && !state.finished {
+            interrupted = true;
+            interrupt::clear();
+            bar.println(format!(
+                "[{}] stopped at step {}; continue with --resume",
+                task.kind(),
+                state.step
+            ));
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    let elapsed_s = started.elapsed().as_secs_f64();
+    Ok(TrainOutcome {
+        steps: state.step,
+        total_steps: total,
+        best: state.best.clone(),
+        interrupted,
+        stopped_early: state.stopped_early,
+        elapsed_s,
+        steps_per_s: (state.step - start_step) as f64 / elapsed_s.max(1e-9),
+    })
+}
+
+fn optimizer(config: &TrainConfig) -> ModuleOptimizer {
+    let clipping = (config.clip > 0.0).then_some(GradientClippingConfig::Norm(config.clip as f32));
+    AdamWConfig::new()
+        .with_weight_decay(config.weight_decay as f32)
+        .with_grad_clipping(clipping)
+        .init()
+}
+
+type Resumed<M> = (M, TrainState, Option<M>, burn::optim::OptimizerRecord);
+
+fn resume<T: Task>(
+    task: &mut T,
+    last: &Path,
+    config: &TrainConfig,
+    device: &Device,
+    inner: &Device,
+) -> Result<Resumed<T::Model>> {
+    let state = TrainState::read(&last.join(STATE_FILE))?;
+    if state.task != task.kind() {
+        return Err(Error::checkpoint(
+            last,
+            format!(
+                "is a {} checkpoint, not a {} one",
+                state.task,
+                task.kind()
+            ),
+        ));
+    }
+    if state.seed != config.seed || state.batch != config.batch {
+        return Err(Error::checkpoint(
+            last,
+            format!(
+                "was trained with seed {} and batch {}; the configuration now says seed {} and \
+                 batch {} (a resumed run must keep them)",
+                state.seed, state.batch, config.seed, config.batch
+            ),
+        ));
+    }
+    let model = task.load(last, device)?;
+    let model = restore_param_ids(model, &state.param_ids)
+        .map_err(|e| Error::checkpoint(last, e.to_string()))?;
+    let average = match config.ema {
+        Some(_) => {
+            let dir = last.join(EMA_DIR);
+            let avg = if dir.is_dir() {
+                task.load(&dir, inner)?
+            } else {
+                model.valid()
+            };
+            Some(
+                restore_param_ids(avg, &state.param_ids)
+                    .map_err(|e| Error::checkpoint(&dir, e.to_string()))?,
+            )
+        }
+        None => None,
+    };
+    let optimizer_path = last.join(OPTIMIZER_FILE);
+    let record = burn::optim::OptimizerRecord::load(&optimizer_path).map_err(|e| {
+        Error::checkpoint(&optimizer_path, format!("optimizer state does not load: {e}"))
+    })?;
+    task.restore(&state.task_state)?;
+    Ok((model, state, average, record))
+}
+
+fn save_last<T: Task>(
+    task: &T,
+    run: &RunDir,
+    model: &T::Model,
+    average: Option<&T::Model>,
+    optim: &ModuleOptimizer,
+    state: &mut TrainState,
+) -> Result<()> {
+    state.task_state = task.state();
+    crate::atomic::replace_dir(&run.last(), |dir| {
+        task.save(model, dir)?;
+        if let Some(avg) = average {
+            task.save(avg, &dir.join(EMA_DIR))?;
+        }
+        let path = dir.join(OPTIMIZER_FILE);
+        optim
+            .save(&path)
+            .map_err(|e| Error::checkpoint(&path, format!("cannot save the optimizer: {e}")))?;
+        state.write(&dir.join(STATE_FILE))
+    })
+}
+
+fn progress_bar(show: bool, total: usize, done: usize, what: &str) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(total as u64);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {msg} ETA {eta}",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_prefix(format!("train {what}"));
+    bar.set_position(done as u64);
+    bar
+}
+
+/// The value of a one-element tensor.
+pub fn scalar(t: &Tensor<1>) -> Result<f64> {
+    t.clone()
+        .try_into_scalar::<f32>()
+        .map(f64::from)
+        .map_err(|e| Error::invalid(format!("cannot read a loss value: {e:?}")))
+}
