@@ -65,12 +65,20 @@ fn spectral_peak(x: &[f64], lo: f64, hi: f64) -> f64 {
 #[test]
 fn step_frequency_and_speed_are_the_configured_ones() {
     let p = person();
-    for (placement, k) in [(Placement::Body, 1.0), (Placement::Handheld, 0.8), (Placement::Pocket, 1.25)] {
+    for (placement, k) in [
+        (Placement::Body, 1.0),
+        (Placement::Handheld, 0.8),
+        (Placement::Pocket, 1.25),
+    ] {
         let walk = Segment::walk(&p, k, WALK_S);
         let scenario = Scenario::new(
             0.4,
             0.0,
-            vec![Segment::stand(&p, STILL_S), walk, Segment::stand(&p, STILL_S)],
+            vec![
+                Segment::stand(&p, STILL_S),
+                walk,
+                Segment::stand(&p, STILL_S),
+            ],
             vec![],
         )
         .unwrap();
@@ -83,11 +91,19 @@ fn step_frequency_and_speed_are_the_configured_ones() {
             .collect();
         let peak = spectral_peak(&vertical, 0.5, 4.0);
         // 50 s of data resolve the peak to well under 0.02 Hz.
-        assert!((peak - walk.cadence_hz).abs() < 0.01, "{placement}: peak {peak} Hz, cadence {} Hz", walk.cadence_hz);
+        assert!(
+            (peak - walk.cadence_hz).abs() < 0.01,
+            "{placement}: peak {peak} Hz, cadence {} Hz",
+            walk.cadence_hz
+        );
         // Straight walk: the net displacement over the span is the speed times the time.
         let d = seq.position[r.end - 1] - seq.position[r.start];
         let speed = d.xy().norm() / ((r.len() - 1) as f64 / SIMULATION_RATE_HZ);
-        assert!((speed / walk.speed_m_s - 1.0).abs() < 0.005, "{placement}: {speed} vs {}", walk.speed_m_s);
+        assert!(
+            (speed / walk.speed_m_s - 1.0).abs() < 0.005,
+            "{placement}: {speed} vs {}",
+            walk.speed_m_s
+        );
         assert!((walk.speed_m_s - k * p.speed_m_s).abs() < 1e-9);
         // The heading is the scenario's.
         assert!((d.y.atan2(d.x) - 0.4).abs() < 0.01, "{placement}");
@@ -121,7 +137,11 @@ fn noise_levels_at_rest_match_the_device_densities() {
             let got = difference_noise(x);
             let want = errors.noise_density * SIMULATION_RATE_HZ.sqrt();
             // 24 000 differences: about 0.5 % standard error.
-            assert!((got / want - 1.0).abs() < 0.03, "{} {what}: {got} vs {want}", DEVICE_MODELS[model].name);
+            assert!(
+                (got / want - 1.0).abs() < 0.03,
+                "{} {what}: {got} vs {want}",
+                DEVICE_MODELS[model].name
+            );
         }
         // The mean error at rest is the constant bias, give or take the slow bias terms.
         for (what, x, ideal, errors) in [
@@ -129,14 +149,24 @@ fn noise_levels_at_rest_match_the_device_densities() {
             ("acce", &seq.acce, &seq.ideal_acce, &spec.imu.accel),
         ] {
             let n = x.len() as f64;
-            let mean: Vector3<f64> = x.iter().zip(ideal.iter()).map(|(m, i)| m - i).sum::<Vector3<f64>>() / n;
+            let mean: Vector3<f64> = x
+                .iter()
+                .zip(ideal.iter())
+                .map(|(m, i)| m - i)
+                .sum::<Vector3<f64>>()
+                / n;
             let slack = 4.0 * (errors.bias_instability + errors.bias_random_walk * 40f64.sqrt())
                 + 4.0 * errors.noise_density * SIMULATION_RATE_HZ.sqrt() / n.sqrt()
                 // Scale errors of the 9.81 m/s² gravity.
                 + 0.05 * errors.scale_error.iter().fold(0.0f64, |a, s| a.max(s.abs())) * GRAVITY_M_S2 * 20.0;
             for axis in 0..3 {
                 let off = (mean[axis] - errors.constant_bias[axis]).abs();
-                assert!(off < slack, "{what}[{axis}]: mean error {} vs bias {}", mean[axis], errors.constant_bias[axis]);
+                assert!(
+                    off < slack,
+                    "{what}[{axis}]: mean error {} vs bias {}",
+                    mean[axis],
+                    errors.constant_bias[axis]
+                );
             }
         }
     }
@@ -165,14 +195,17 @@ fn device_orientation_keeps_the_tilt_and_drifts_in_heading() {
     assert!((yaw(&offset) - spec.rv_heading_offset_rad).abs() < 1e-9);
     let align: UnitQuaternion<f64> = offset.inverse();
     let (mut worst_tilt, mut last_yaw) = (0.0f64, 0.0);
-    for (k, (rv, truth)) in seq.rv.iter().zip(&seq.orientation).enumerate() {
+    for (rv, truth) in seq.rv.iter().zip(&seq.orientation) {
         let error = align * rv * truth.inverse();
         let up = error * Vector3::z();
-        if k % 400 == 0 { eprintln!("DBG {} {:.3} {:.3}", k as f64 / 200.0, up.z.clamp(-1.0, 1.0).acos().to_degrees(), yaw(&error).to_degrees()); }
         worst_tilt = worst_tilt.max(up.z.clamp(-1.0, 1.0).acos());
         last_yaw = yaw(&error);
     }
-    assert!(worst_tilt < 2f64.to_radians(), "tilt error up to {}°", worst_tilt.to_degrees());
+    assert!(
+        worst_tilt < 2f64.to_radians(),
+        "tilt error up to {}°",
+        worst_tilt.to_degrees()
+    );
     // A heading drift of a consumer phone over ~2.5 minutes: visible, but degrees, not tens.
     let drift = last_yaw.abs().to_degrees();
     assert!(drift > 0.05 && drift < 10.0, "heading drift {drift}°");

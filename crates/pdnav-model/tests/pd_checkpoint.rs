@@ -171,7 +171,6 @@ fn a_config_typo_names_the_field_and_line() {
     assert!(err.contains(&format!("{CONFIG_FILE}:{line}:")), "{err}");
 
     edit_config(dir.path(), |v| {
-        v["default_step"] = serde_json::Value::Null;
         v.as_object_mut().unwrap().remove("default_step");
         v["default_steps"] = 1.into();
         v["vae"]["latent"] = 16.into();
@@ -193,10 +192,12 @@ fn mismatched_and_damaged_weights_name_the_tensor() {
     );
 
     saved_tiny(dir.path());
-    edit_config(dir.path(), |v| v["unet"]["layers_per_block"] = 2.into());
+    edit_config(dir.path(), |v| {
+        v["text"]["transformer"]["num_hidden_layers"] = 2.into()
+    });
     let err = load_error(dir.path());
     assert!(
-        err.contains("missing") && err.contains("unet.down_blocks.0.resnets.1"),
+        err.contains("missing") && err.contains("text.Embedded.transformer.layers.1."),
         "{err}"
     );
 

@@ -3,13 +3,18 @@
 //! * [`config`]: the run's TOML configuration; [`sources`] and [`samples`]: the data sets of a
 //!   run, their windows and seeded batches;
 //! * [`trainer`]: the training loop shared by the VAE pre-training ([`vae_task`]) and PD, with
-//!   its [`schedule`], [`ema`], [`checkpoint`]s and [`metrics_log`].
+//!   its [`schedule`], [`ema`], [`checkpoint`]s and [`metrics_log`];
+//! * [`inference`]: a recording through a trained model to dense velocity and a trajectory;
+//! * [`evaluation`]: the paper's tables for any data, as a [`report`].
 
 pub mod atomic;
 pub mod checkpoint;
 pub mod config;
+pub mod demo;
 pub mod ema;
 pub mod error;
+pub mod evaluation;
+pub mod inference;
 pub mod interrupt;
 pub mod metrics_log;
 pub mod model_config;

@@ -8,10 +8,13 @@
 use std::path::{Path, PathBuf};
 
 use burn::prelude::*;
+use pdnav_data::prompt::{all_profiles, ProfileSet};
+use pdnav_data::OrientationSource;
 use pdnav_model::pedestrian_diffusion::PdConfig;
 use pdnav_model::vae::VaeEncoder;
 
 use crate::config::RunConfig;
+use crate::pd_task::TrainingInfo;
 use crate::samples::{SampleBatch, TrainingSet, ValidationSet};
 use crate::sources::{load_split, prepare, RunSplit, SourcedRecording};
 use crate::trainer::{train, TrainOptions, TrainOutcome};
@@ -136,7 +139,8 @@ pub fn train_pd(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> R
         }
     }
     let name = model.name.clone();
-    let mut task = crate::pd_task::PdTask::new(model, encoder.map(|e| e.1))?;
+    let info = training_info(config, &data);
+    let mut task = crate::pd_task::PdTask::new(model, encoder.map(|e| e.1), info)?;
     let outcome = train(
         &mut task,
         &data.train_set,
@@ -146,6 +150,35 @@ pub fn train_pd(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> R
         options,
     )?;
     Ok(report(run_dir.to_path_buf(), outcome, &data, name))
+}
+
+/// What a PD checkpoint records of its training data.
+pub fn training_info(config: &RunConfig, data: &PreparedData) -> TrainingInfo {
+    let mut datasets: Vec<String> = Vec::new();
+    for r in &data.train {
+        if !datasets.contains(&r.dataset) {
+            datasets.push(r.dataset.clone());
+        }
+    }
+    let orientations: Vec<OrientationSource> = data
+        .train
+        .iter()
+        .map(|r| r.recording.orientation_source)
+        .collect();
+    let orientation = orientations
+        .first()
+        .copied()
+        .filter(|o| orientations.iter().all(|x| x == o));
+    TrainingInfo {
+        datasets,
+        orientation,
+        prompt_template: config.data.prompt_template,
+        training_prompts: all_profiles(
+            data.train_set.metadata(),
+            config.data.prompt_template,
+            ProfileSet::Recorded,
+        ),
+    }
 }
 
 /// The VAE encoder PD starts from: `[model] vae`, else `RUN/vae` when it holds a trained VAE.

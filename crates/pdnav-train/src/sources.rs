@@ -81,12 +81,20 @@ pub fn prepare(source: &SourceConfig, progress: &mut dyn FnMut(usize, usize)) ->
     Ok(())
 }
 
-/// The simulation a simulator source asks for.
+/// Sequences a small simulation is cut into at least, so that validation and test get some.
+pub const MIN_SIMULATED_SEQUENCES: f64 = 8.0;
+
+/// The simulation a simulator source asks for: sequences of at most the simulator's default
+/// length, shorter for a small data set so that every split gets sequences.
 pub fn simulation_config(source: &SourceConfig) -> SimulationConfig {
+    let minutes = source.minutes.unwrap_or(DEFAULT_SIMULATED_MINUTES);
+    let default = SimulationConfig::default();
+    let shortest = pdnav_data::simulator::path::MIN_SCENARIO_S / 60.0;
     SimulationConfig {
-        minutes: source.minutes.unwrap_or(DEFAULT_SIMULATED_MINUTES),
+        minutes,
         seed: source.seed.unwrap_or(0),
-        ..SimulationConfig::default()
+        sequence_minutes: (minutes / MIN_SIMULATED_SEQUENCES).clamp(shortest, default.sequence_minutes),
+        ..default
     }
 }
 
@@ -128,14 +136,20 @@ fn expand(kind: SourceKind, path: &Path) -> Result<Vec<PathBuf>> {
     if kind != SourceKind::Oxiod || !path.is_dir() || oxiod_partner(path).is_some() {
         return Ok(vec![path.to_path_buf()]);
     }
-    let mut found = Vec::new();
-    collect_oxiod_pairs(path, &mut found)?;
+    let found = oxiod_pairs_below(path)?;
     if found.is_empty() {
         return Err(Error::Data(pdnav_data::Error::file(
             path,
             "no OxIOD imuN.csv with its viN.csv in this folder or below it",
         )));
     }
+    Ok(found)
+}
+
+/// Every OxIOD `imuN.csv` with its `viN.csv` in `dir` or below it, in sorted path order.
+pub fn oxiod_pairs_below(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut found = Vec::new();
+    collect_oxiod_pairs(dir, &mut found)?;
     Ok(found)
 }
 

@@ -10,7 +10,7 @@ use pdnav_core::geometry::align::Alignment;
 use pdnav_core::io::tum::parse_tum;
 use pdnav_core::metrics::{aggregate, evaluate, McsPooling, MetricsConfig, Protocol};
 use pdnav_train::report::{
-    summarize_by_dataset, Aggregation, ComputationRow, Latency, Moments, ModelRun, PoseMetrics,
+    summarize_by_dataset, Aggregation, ComputationRow, Latency, ModelRun, Moments, PoseMetrics,
     Prompt, PromptAblation, SequenceResult, StdConvention, StepsSweep, TrajectoryOverlay, TOTAL,
 };
 use report_support::{metrics, sequences};
@@ -20,7 +20,10 @@ fn sample_std_per_dataset_and_total_match_hand_values() {
     let (per, total) = summarize_by_dataset(&sequences(1.0), &Aggregation::default()).unwrap();
     assert_eq!(per.len(), 2);
     let (a, b) = (&per[0], &per[1]);
-    assert_eq!((a.dataset.as_str(), a.n_sequences, a.samples), ("A", 3, 3000));
+    assert_eq!(
+        (a.dataset.as_str(), a.n_sequences, a.samples),
+        ("A", 3, 3000)
+    );
     // A: 1, 2, 3 -> mean 2, sample std 1. B: 4, 6 -> mean 5, sample std √2.
     let pa = &a.summary_3d.position.ate;
     assert_relative_eq!(pa.mean, 2.0, epsilon = 1e-15);
@@ -32,7 +35,11 @@ fn sample_std_per_dataset_and_total_match_hand_values() {
     // Total: 1, 2, 3, 4, 6 -> mean 3.2, Σ(x − x̄)² = 14.8, sample std √(14.8 / 4).
     assert_eq!((total.dataset.as_str(), total.n_sequences), (TOTAL, 5));
     assert_relative_eq!(total.summary_3d.position.ate.mean, 3.2, epsilon = 1e-15);
-    assert_relative_eq!(total.summary_3d.position.ate.std, (14.8f64 / 4.0).sqrt(), epsilon = 1e-14);
+    assert_relative_eq!(
+        total.summary_3d.position.ate.std,
+        (14.8f64 / 4.0).sqrt(),
+        epsilon = 1e-14
+    );
     // Orientation ATE is a tenth of position ATE; RTE half of it.
     let oa = &a.summary_3d.orientation.as_ref().unwrap().ate;
     assert_relative_eq!(oa.mean, 0.2, epsilon = 1e-15);
@@ -48,11 +55,22 @@ fn sample_std_per_dataset_and_total_match_hand_values() {
 
 #[test]
 fn population_std_divides_by_n() {
-    let agg = Aggregation { std: StdConvention::Population, mcs: McsPooling::PerSequence };
+    let agg = Aggregation {
+        std: StdConvention::Population,
+        mcs: McsPooling::PerSequence,
+    };
     let (per, total) = summarize_by_dataset(&sequences(1.0), &agg).unwrap();
-    assert_relative_eq!(per[0].summary_3d.position.ate.std, (2.0f64 / 3.0).sqrt(), epsilon = 1e-15);
+    assert_relative_eq!(
+        per[0].summary_3d.position.ate.std,
+        (2.0f64 / 3.0).sqrt(),
+        epsilon = 1e-15
+    );
     assert_relative_eq!(per[1].summary_3d.position.ate.std, 1.0, epsilon = 1e-15);
-    assert_relative_eq!(total.summary_3d.position.ate.std, (14.8f64 / 5.0).sqrt(), epsilon = 1e-14);
+    assert_relative_eq!(
+        total.summary_3d.position.ate.std,
+        (14.8f64 / 5.0).sqrt(),
+        epsilon = 1e-14
+    );
 }
 
 #[test]
@@ -100,7 +118,10 @@ fn pooled_mcs_uses_every_timestep_with_sample_std() {
         s.metrics_3d.orientation = None;
         s.metrics_2d = None;
     }
-    let pooled = Aggregation { std: StdConvention::Population, mcs: McsPooling::Timesteps };
+    let pooled = Aggregation {
+        std: StdConvention::Population,
+        mcs: McsPooling::Timesteps,
+    };
     let (per, _) = summarize_by_dataset(&seqs, &pooled).unwrap();
     let mcs = per[0].summary_3d.position.mcs;
     assert_eq!(mcs.n, 5);
@@ -113,8 +134,13 @@ fn pooled_mcs_uses_every_timestep_with_sample_std() {
 
 #[test]
 fn pooling_without_step_moments_is_an_error() {
-    let agg = Aggregation { std: StdConvention::Sample, mcs: McsPooling::Timesteps };
-    let err = summarize_by_dataset(&sequences(1.0), &agg).unwrap_err().to_string();
+    let agg = Aggregation {
+        std: StdConvention::Sample,
+        mcs: McsPooling::Timesteps,
+    };
+    let err = summarize_by_dataset(&sequences(1.0), &agg)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("mcs_steps") && err.contains('A'), "{err}");
 }
 
@@ -125,7 +151,10 @@ fn non_finite_metrics_are_rejected_with_the_sequence_named() {
     let err = ModelRun::new("PD", Some(1), Prompt::Known, seqs, &Aggregation::default())
         .unwrap_err()
         .to_string();
-    assert!(err.contains("A/a2") && err.contains("RTE") && err.contains("'PD'"), "{err}");
+    assert!(
+        err.contains("A/a2") && err.contains("RTE") && err.contains("'PD'"),
+        "{err}"
+    );
 }
 
 /// Two short synthetic trajectories, a constant offset and a scaled copy of a curve.
@@ -184,10 +213,18 @@ fn pd_code_aggregation_reproduces_the_core_aggregate() {
     let got = &per[0].summary_3d;
     let pairs = [
         (&got.position, &expected.position),
-        (got.orientation.as_ref().unwrap(), expected.orientation.as_ref().unwrap()),
+        (
+            got.orientation.as_ref().unwrap(),
+            expected.orientation.as_ref().unwrap(),
+        ),
     ];
     for (g, e) in pairs {
-        for (gs, es) in [(g.ate, e.ate), (g.rte, e.rte), (g.mcs, e.mcs), (g.tlr.unwrap(), e.tlr.unwrap())] {
+        for (gs, es) in [
+            (g.ate, e.ate),
+            (g.rte, e.rte),
+            (g.mcs, e.mcs),
+            (g.tlr.unwrap(), e.tlr.unwrap()),
+        ] {
             assert_relative_eq!(gs.mean, es.mean, max_relative = 1e-12);
             assert_relative_eq!(gs.std, es.std, max_relative = 1e-9, epsilon = 1e-15);
             assert_eq!(gs.n, es.count);
@@ -200,10 +237,16 @@ fn pd_code_aggregation_reproduces_the_core_aggregate() {
 
 #[test]
 fn overlay_is_thinned_keeping_both_ends() {
-    let text: String = (0..1000).map(|i| format!("{} {} {} 0\n", i as f64 * 0.01, i, 2 * i)).collect();
+    let text: String = (0..1000)
+        .map(|i| format!("{} {} {} 0\n", i as f64 * 0.01, i, 2 * i))
+        .collect();
     let traj = parse_tum(&text, Path::new("t.txt")).unwrap();
     let o = TrajectoryOverlay::from_trajectories(&traj, &traj, 100).unwrap();
-    assert!(o.gt_xy.len() <= 100 && o.gt_xy.len() >= 50, "{}", o.gt_xy.len());
+    assert!(
+        o.gt_xy.len() <= 100 && o.gt_xy.len() >= 50,
+        "{}",
+        o.gt_xy.len()
+    );
     assert_eq!(o.gt_xy[0], [0.0, 0.0]);
     assert_eq!(*o.gt_xy.last().unwrap(), [999.0, 1998.0]);
     assert!(TrajectoryOverlay::from_trajectories(&traj, &traj, 1).is_err());
@@ -212,13 +255,27 @@ fn overlay_is_thinned_keeping_both_ends() {
 #[test]
 fn sweep_and_ablation_check_their_runs() {
     let agg = Aggregation::default();
-    let run = |t: Option<usize>, p: Prompt| ModelRun::new("PD", t, p, sequences(1.0), &agg).unwrap();
-    let sweep = StepsSweep::new(vec![run(Some(10), Prompt::Known), run(Some(2), Prompt::Known)]).unwrap();
-    assert_eq!(sweep.runs.iter().map(|r| r.steps).collect::<Vec<_>>(), [Some(2), Some(10)]);
+    let run =
+        |t: Option<usize>, p: Prompt| ModelRun::new("PD", t, p, sequences(1.0), &agg).unwrap();
+    let sweep = StepsSweep::new(vec![
+        run(Some(10), Prompt::Known),
+        run(Some(2), Prompt::Known),
+    ])
+    .unwrap();
+    assert_eq!(
+        sweep.runs.iter().map(|r| r.steps).collect::<Vec<_>>(),
+        [Some(2), Some(10)]
+    );
     assert_eq!(sweep.datasets(), ["A", "B"]);
-    assert!(StepsSweep::new(vec![run(Some(2), Prompt::Known), run(Some(2), Prompt::Known)]).is_err());
+    assert!(StepsSweep::new(vec![
+        run(Some(2), Prompt::Known),
+        run(Some(2), Prompt::Known)
+    ])
+    .is_err());
     assert!(StepsSweep::new(vec![run(None, Prompt::Known)]).is_err());
-    assert!(PromptAblation::new(run(Some(1), Prompt::Unknown), run(Some(1), Prompt::Known)).is_err());
+    assert!(
+        PromptAblation::new(run(Some(1), Prompt::Unknown), run(Some(1), Prompt::Known)).is_err()
+    );
 }
 
 #[test]
@@ -229,7 +286,10 @@ fn latency_per_frame_is_amortised_over_the_window() {
         params: 1,
         flops_per_window: None,
         frames_per_window: 100,
-        latency: vec![Latency { batch: 1, ms_per_window: 107.71 }],
+        latency: vec![Latency {
+            batch: 1,
+            ms_per_window: 107.71,
+        }],
         peak_memory_mb: None,
     };
     assert_relative_eq!(row.ms_per_frame(1).unwrap(), 1.0771, epsilon = 1e-12);

@@ -7,8 +7,8 @@ mod report_support;
 use std::path::Path;
 
 use pdnav_train::report::{
-    parse_json, read_report, render_html, render_json, render_markdown, tables, write_report,
-    Row, HTML_FILE, JSON_FILE, MARKDOWN_FILE,
+    parse_json, read_report, render_html, render_json, render_markdown, tables, write_report, Row,
+    HTML_FILE, JSON_FILE, MARKDOWN_FILE,
 };
 use report_support::sample_report;
 
@@ -27,7 +27,7 @@ fn markdown_has_the_paper_tables_with_hand_computed_numbers() {
         "| B | 2 | 5.00 ± 1.41 | 2.50 ± 0.71 | 0.98 ± 0.00 | 0.80 ± 0.00 |",
         "| Total | 5 | 3.20 ± 1.92 | 1.60 ± 0.96 | 0.98 ± 0.00 | 0.80 ± 0.00 |",
         // Regression ablation (×1.5, no steps).
-        "## 3D performance: PD regression <ablation>, known prompts",
+        "## 3D performance: PD regression &lt;ablation&gt;, known prompts",
         "| A | 3 | 3.00 ± 1.50 | 1.50 ± 0.75 | 0.98 ± 0.00 | 0.80 ± 0.00 |",
         // 2D table: position 0.9 × ATE, 0.4 × ATE; yaw ATE / 11, ATE / 22.
         "| Method | Dataset | Seq | Pos. ATE (m) | Pos. RTE (m) | Yaw ATE (rad) | Yaw RTE (rad) |",
@@ -40,13 +40,23 @@ fn markdown_has_the_paper_tables_with_hand_computed_numbers() {
     }
     // Steps sweep, T sorted, A at T = 1 has ATE × 1.1; prompt ablation unknown before known.
     let steps = section(&md, "## Inference steps sweep");
-    let t: Vec<&str> = steps.lines().filter_map(|l| l.split(" | ").next()).filter(|c| c.starts_with("| T =")).collect();
+    let t: Vec<&str> = steps
+        .lines()
+        .filter_map(|l| l.split(" | ").next())
+        .filter(|c| c.starts_with("| T ="))
+        .collect();
     assert_eq!(&t[..3], ["| T = 1", "| T = 2", "| T = 5"]);
     let t1 = steps.lines().find(|l| l.starts_with("| T = 1 |")).unwrap();
-    assert!(t1.starts_with("| T = 1 | 0.22 ± 0.11 |") && t1.contains("| 2.20 ± 1.10 |"), "{t1}");
+    assert!(
+        t1.starts_with("| T = 1 | 0.22 ± 0.11 |") && t1.contains("| 2.20 ± 1.10 |"),
+        "{t1}"
+    );
     let prompts = section(&md, "## Prompt ablation");
     let a = prompts.find("| **A** |").unwrap();
-    let (unknown, known) = (prompts.find("| unknown | 0.25 ± ").unwrap(), prompts.find("| known | 0.20 ± 0.10").unwrap());
+    let (unknown, known) = (
+        prompts.find("| unknown | 0.25 ± ").unwrap(),
+        prompts.find("| known | 0.20 ± 0.10").unwrap(),
+    );
     assert!(a < unknown && unknown < known, "{prompts}");
 }
 
@@ -61,11 +71,28 @@ fn section<'a>(md: &'a str, heading: &str) -> &'a str {
 fn every_metric_table_states_protocol_alignment_and_aggregation() {
     let report = sample_report();
     let all = tables(&report);
-    let metric_tables: Vec<_> = all.iter().filter(|t| !matches!(t.id.as_str(), "model" | "computation")).collect();
-    assert_eq!(metric_tables.len(), 2 + 1 + 1 + 1 + 2, "{:?}", all.iter().map(|t| &t.id).collect::<Vec<_>>());
+    let metric_tables: Vec<_> = all
+        .iter()
+        .filter(|t| !matches!(t.id.as_str(), "model" | "computation"))
+        .collect();
+    assert_eq!(
+        metric_tables.len(),
+        2 + 1 + 1 + 1 + 2,
+        "{:?}",
+        all.iter().map(|t| &t.id).collect::<Vec<_>>()
+    );
     for t in metric_tables {
-        for needle in ["Protocol: euclidean", "alignment: se3", "orientation: integrated predicted ω"] {
-            assert!(t.caption.contains(needle), "table {} caption lacks {needle:?}: {}", t.id, t.caption);
+        for needle in [
+            "Protocol: euclidean",
+            "alignment: se3",
+            "orientation: integrated predicted ω",
+        ] {
+            assert!(
+                t.caption.contains(needle),
+                "table {} caption lacks {needle:?}: {}",
+                t.id,
+                t.caption
+            );
         }
         if !t.id.starts_with("sequences") {
             assert!(t.caption.contains("sample std (n − 1)"), "{}", t.caption);
@@ -81,11 +108,18 @@ fn every_metric_table_states_protocol_alignment_and_aggregation() {
 #[test]
 fn html_is_self_contained_and_well_formed() {
     let html = render_html(&sample_report());
-    for banned in ["http://", "https://", "url(", "@import", "<script", "src=", "<link", "//cdn"] {
+    for banned in [
+        "http://", "https://", "url(", "@import", "<script", "src=", "<link", "//cdn",
+    ] {
         assert!(!html.contains(banned), "HTML contains {banned:?}");
     }
     for (i, _) in html.match_indices("href=\"") {
-        assert_eq!(&html[i + 6..i + 7], "#", "non-local link at {}", &html[i..i + 40]);
+        assert_eq!(
+            &html[i + 6..i + 7],
+            "#",
+            "non-local link at {}",
+            &html[i..i + 40]
+        );
     }
     // Text is escaped, numbers are there.
     assert!(html.contains("<title>pdnav evaluation &amp; test</title>"));
@@ -153,13 +187,21 @@ fn assert_svg_numbers_finite(html: &str) {
         }
         for (key, value) in attributes(tag) {
             let numbers: Vec<&str> = match key {
-                "x" | "y" | "x1" | "y1" | "x2" | "y2" | "cx" | "cy" | "r" | "width" | "height" => vec![value],
+                "x" | "y" | "x1" | "y1" | "x2" | "y2" | "cx" | "cy" | "r" | "width" | "height" => {
+                    vec![value]
+                }
                 "points" | "viewBox" => value.split([' ', ',']).collect(),
-                "transform" => value.trim_start_matches("rotate(").trim_end_matches(')').split(' ').collect(),
+                "transform" => value
+                    .trim_start_matches("rotate(")
+                    .trim_end_matches(')')
+                    .split(' ')
+                    .collect(),
                 _ => continue,
             };
             for n in numbers {
-                let v: f64 = n.parse().unwrap_or_else(|_| panic!("{key}={n:?} is not a number in <{tag}>"));
+                let v: f64 = n
+                    .parse()
+                    .unwrap_or_else(|_| panic!("{key}={n:?} is not a number in <{tag}>"));
                 assert!(v.is_finite(), "{key}={n} in <{name}>");
                 checked += 1;
             }
@@ -174,7 +216,10 @@ fn json_round_trips_exactly() {
     let json = render_json(&report).unwrap();
     assert_eq!(parse_json(&json, Path::new("report.json")).unwrap(), report);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!(v["runs"][0]["per_dataset"][0]["summary_3d"]["position"]["ate"]["mean"], 2.0);
+    assert_eq!(
+        v["runs"][0]["per_dataset"][0]["summary_3d"]["position"]["ate"]["mean"],
+        2.0
+    );
     assert_eq!(v["runs"][0]["prompt"], "known");
     assert_eq!(v["aggregation"]["std"], "sample");
     assert_eq!(v["embeddings"][0]["method"]["kind"], "pca");
@@ -191,19 +236,27 @@ fn non_finite_values_are_refused_not_written_as_null() {
     assert!(!dir.path().join("out").exists());
     let mut report = sample_report();
     report.embeddings[0].points[1][0] = f64::INFINITY;
-    assert!(render_json(&report).unwrap_err().to_string().contains("spectra by profile"));
+    assert!(render_json(&report)
+        .unwrap_err()
+        .to_string()
+        .contains("spectra by profile"));
 }
 
 #[test]
 fn bad_json_names_file_and_line() {
-    let err = parse_json("{\n  \"title\": 5\n}", Path::new("dir/report.json")).unwrap_err().to_string();
+    let err = parse_json("{\n  \"title\": 5\n}", Path::new("dir/report.json"))
+        .unwrap_err()
+        .to_string();
     assert!(err.starts_with("dir/report.json:2:"), "{err}");
 }
 
 #[test]
 fn write_report_writes_three_files_atomically() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("eval");
+    // Under cargo's per-target scratch folder, so that the sample report can be looked at.
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report_render");
+    if out.exists() {
+        std::fs::remove_dir_all(&out).unwrap();
+    }
     let report = sample_report();
     let files = write_report(&out, &report).unwrap();
     assert_eq!(files.html, out.join(HTML_FILE));
@@ -212,11 +265,43 @@ fn write_report_writes_three_files_atomically() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, [HTML_FILE, JSON_FILE, MARKDOWN_FILE], "temporary files left behind?");
+    assert_eq!(
+        names,
+        [HTML_FILE, JSON_FILE, MARKDOWN_FILE],
+        "temporary files left behind?"
+    );
     assert_eq!(read_report(&files.json).unwrap(), report);
-    assert_eq!(std::fs::read_to_string(&files.markdown).unwrap(), render_markdown(&report));
-    assert_eq!(std::fs::read_to_string(&files.html).unwrap(), render_html(&report));
+    assert_eq!(
+        std::fs::read_to_string(&files.markdown).unwrap(),
+        render_markdown(&report)
+    );
+    assert_eq!(
+        std::fs::read_to_string(&files.html).unwrap(),
+        render_html(&report)
+    );
     // Rewriting replaces the files in place.
     write_report(&out, &report).unwrap();
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 3);
+}
+
+#[test]
+fn position_only_runs_have_no_orientation_rows() {
+    let mut report = sample_report();
+    let mut seqs = report_support::sequences(1.0);
+    for s in &mut seqs {
+        s.metrics_3d.orientation = None;
+        s.metrics_2d = None;
+    }
+    report.runs = vec![pdnav_train::report::ModelRun::new(
+        "PD",
+        Some(1),
+        pdnav_train::report::Prompt::Known,
+        seqs,
+        &report.aggregation,
+    )
+    .unwrap()];
+    let t = &tables(&report)[1];
+    assert_eq!(t.rows[0], Row::Section("Position (m)".into()));
+    assert_eq!(t.rows.len(), 1 + 3);
+    assert!(tables(&report).iter().all(|t| t.id != "performance-2d"));
 }

@@ -27,6 +27,12 @@ enum Command {
     Bench(cmd::bench::Args),
     /// Train the VAE or PD from a run configuration (TOML).
     Train(cmd::train::Args),
+    /// Run a trained model on a recording: trajectory (TUM) and dense velocity (CSV).
+    Infer(cmd::infer::Args),
+    /// Evaluate trained models on test data: the paper's tables as an HTML/Markdown/JSON report.
+    Eval(cmd::eval::Args),
+    /// The whole pipeline on simulated (and, if present, real OxIOD) data, ending in a report.
+    Demo(cmd::demo::Args),
 }
 
 fn main() {
@@ -39,6 +45,9 @@ fn main() {
         Command::Model(a) => cmd::model::run(a),
         Command::Bench(a) => cmd::bench::run(a),
         Command::Train(a) => cmd::train::run(a),
+        Command::Infer(a) => cmd::infer::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
+        Command::Demo(a) => cmd::demo::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", error_message(&e));

@@ -20,6 +20,9 @@ use crate::error::InFile;
 use crate::recording::{Repair, RepairKind, RECORDING_RATE_HZ};
 use crate::{Error, Result};
 
+/// One vector per sample.
+pub(crate) type Series = Vec<Vector3<f64>>;
+
 /// How rows are named in messages: text files have lines, arrays have rows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum RowNames {
@@ -102,7 +105,7 @@ impl Stream {
     pub fn imu_at_recording_rate<const N: usize>(
         &self,
         series: [&[Vector3<f64>]; N],
-    ) -> Result<(Vec<f64>, [Vec<Vector3<f64>>; N])> {
+    ) -> Result<(Vec<f64>, [Series; N])> {
         let (t, out) = to_recording_rate(&self.file, &self.t, &series, self.grid_hz, self.factor)?;
         let mut out = out.into_iter();
         Ok((t, std::array::from_fn(|_| out.next().unwrap_or_default())))

@@ -124,12 +124,12 @@ impl Manifest {
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| Error::file(path, format!("cannot serialise the manifest: {e}")))?;
         let tmp = path.with_extension("json.partial");
-        let io = |source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        fs::write(&tmp, text + "\n").map_err(io)?;
-        fs::rename(&tmp, path).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+        fs::write(&tmp, text + "\n")
+            .and_then(|()| fs::rename(&tmp, path))
+            .map_err(|source| Error::Io {
+                path: path.to_path_buf(),
+                source,
+            })
     }
 
     /// The names of the sequences in `split`, in plan order.
@@ -267,8 +267,13 @@ pub fn simulate_dataset(
             ));
         }
         for (entry, old) in manifest.sequences.iter_mut().zip(&earlier.sequences) {
-            let on_disk = fs::metadata(sequence_csv(root, &entry.spec.name)).map(|m| m.len()).ok();
-            if old.spec.name == entry.spec.name && old.data_csv_bytes.is_some() && old.data_csv_bytes == on_disk {
+            let on_disk = fs::metadata(sequence_csv(root, &entry.spec.name))
+                .map(|m| m.len())
+                .ok();
+            if old.spec.name == entry.spec.name
+                && old.data_csv_bytes.is_some()
+                && old.data_csv_bytes == on_disk
+            {
                 entry.data_csv_bytes = on_disk;
             }
         }
@@ -292,7 +297,10 @@ pub fn simulate_dataset(
             let csv = sequence_csv(root, &entry.spec.name);
             let partial = csv.with_extension("csv.partial");
             let bytes = write_ridi_csv(&partial, &seq)?;
-            fs::rename(&partial, &csv).map_err(|source| Error::Io { path: csv.clone(), source })?;
+            fs::rename(&partial, &csv).map_err(|source| Error::Io {
+                path: csv.clone(),
+                source,
+            })?;
             manifest.sequences[index].data_csv_bytes = Some(bytes);
             manifest.write(&manifest_path)?;
             simulated += 1;

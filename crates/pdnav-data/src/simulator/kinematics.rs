@@ -42,21 +42,33 @@ impl Jet {
 
     pub fn cos(self) -> Jet {
         let (s, c) = self.value.sin_cos();
-        Jet::new(c, -s * self.rate, -s * self.accel - c * self.rate * self.rate)
+        Jet::new(
+            c,
+            -s * self.rate,
+            -s * self.accel - c * self.rate * self.rate,
+        )
     }
 }
 
 impl Add for Jet {
     type Output = Jet;
     fn add(self, o: Jet) -> Jet {
-        Jet::new(self.value + o.value, self.rate + o.rate, self.accel + o.accel)
+        Jet::new(
+            self.value + o.value,
+            self.rate + o.rate,
+            self.accel + o.accel,
+        )
     }
 }
 
 impl Sub for Jet {
     type Output = Jet;
     fn sub(self, o: Jet) -> Jet {
-        Jet::new(self.value - o.value, self.rate - o.rate, self.accel - o.accel)
+        Jet::new(
+            self.value - o.value,
+            self.rate - o.rate,
+            self.accel - o.accel,
+        )
     }
 }
 
@@ -192,9 +204,8 @@ impl Kinematics {
     /// What an ideal accelerometer fixed to this frame measures, in this frame:
     /// `Rᵀ (a + g ẑ)` (the parent must be the gravity-aligned world, z up).
     pub fn specific_force(&self, gravity_m_s2: f64) -> Vector3<f64> {
-        self.orientation.inverse_transform_vector(
-            &(self.acceleration + Vector3::new(0.0, 0.0, gravity_m_s2)),
-        )
+        self.orientation
+            .inverse_transform_vector(&(self.acceleration + Vector3::new(0.0, 0.0, gravity_m_s2)))
     }
 
     /// What an ideal gyroscope fixed to this frame measures, in this frame: `Rᵀ ω`.
@@ -216,7 +227,10 @@ mod tests {
             (tj * 0.7).sin() * 2.0,
             tj * tj * 0.1,
         ))
-        .then(&Kinematics::rotation(&Vector3::z_axis(), tj * tj * 0.3 + tj));
+        .then(&Kinematics::rotation(
+            &Vector3::z_axis(),
+            tj * tj * 0.3 + tj,
+        ));
         let limb = Kinematics::rotation(
             &Unit::new_normalize(Vector3::new(0.2, 1.0, -0.3)),
             (tj * 5.0).sin() * 0.6,
@@ -248,10 +262,18 @@ mod tests {
         let v = (b.position - a.position) / (2.0 * h);
         let acc = (b.position - 2.0 * k.position + a.position) / (h * h);
         assert!((k.velocity - v).norm() < 1e-6, "{} {v}", k.velocity);
-        assert!((k.acceleration - acc).norm() < 1e-4, "{} {acc}", k.acceleration);
+        assert!(
+            (k.acceleration - acc).norm() < 1e-4,
+            "{} {acc}",
+            k.acceleration
+        );
         // World angular velocity: (q(t+h) q(t-h)^-1) = Exp(2h ω).
         let w = (b.orientation * a.orientation.inverse()).scaled_axis() / (2.0 * h);
-        assert!((k.angular_velocity - w).norm() < 1e-6, "{} {w}", k.angular_velocity);
+        assert!(
+            (k.angular_velocity - w).norm() < 1e-6,
+            "{} {w}",
+            k.angular_velocity
+        );
         let wa = chain(t - h).angular_velocity;
         let wb = chain(t + h).angular_velocity;
         let alpha = (wb - wa) / (2.0 * h);

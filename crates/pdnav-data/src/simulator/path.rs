@@ -92,7 +92,11 @@ impl Segment {
     /// One stair per step at `cadence_hz`, up or down.
     pub fn stairs(cadence_hz: f64, up: bool, duration_s: f64) -> Segment {
         Segment {
-            activity: if up { Activity::StairsUp } else { Activity::StairsDown },
+            activity: if up {
+                Activity::StairsUp
+            } else {
+                Activity::StairsDown
+            },
             start_s: 0.0,
             duration_s,
             speed_m_s: STAIR_TREAD_M * cadence_hz,
@@ -167,16 +171,29 @@ impl Scenario {
             return bad("no segments".into());
         };
         if first.start_s != 0.0 {
-            return bad(format!("the first segment starts at {} s, not 0", first.start_s));
+            return bad(format!(
+                "the first segment starts at {} s, not 0",
+                first.start_s
+            ));
         }
         let mut end = 0.0;
         for (i, s) in self.segments.iter().enumerate() {
-            let values = [s.start_s, s.duration_s, s.speed_m_s, s.cadence_hz, s.climb_m_s, s.gait];
+            let values = [
+                s.start_s,
+                s.duration_s,
+                s.speed_m_s,
+                s.cadence_hz,
+                s.climb_m_s,
+                s.gait,
+            ];
             if !values.iter().all(|v| v.is_finite()) {
                 return bad(format!("segment {i} has a non-finite value"));
             }
             if (s.start_s - end).abs() > 1e-9 {
-                return bad(format!("segment {i} starts at {} s, the previous ends at {end} s", s.start_s));
+                return bad(format!(
+                    "segment {i} starts at {} s, the previous ends at {end} s",
+                    s.start_s
+                ));
             }
             if s.duration_s < TRANSITION_S {
                 return bad(format!(
@@ -185,16 +202,23 @@ impl Scenario {
                 ));
             }
             if s.speed_m_s < 0.0 || s.cadence_hz <= 0.0 || s.gait < 0.0 {
-                return bad(format!("segment {i} has a negative speed or gait, or no cadence"));
+                return bad(format!(
+                    "segment {i} has a negative speed or gait, or no cadence"
+                ));
             }
             end = s.end_s();
         }
         if (end - self.duration_s).abs() > 1e-9 {
-            return bad(format!("segments end at {end} s, the scenario at {} s", self.duration_s));
+            return bad(format!(
+                "segments end at {end} s, the scenario at {} s",
+                self.duration_s
+            ));
         }
         let mut free_from = f64::NEG_INFINITY;
         for (i, turn) in self.turns.iter().enumerate() {
-            if ![turn.start_s, turn.duration_s, turn.angle_rad].iter().all(|v| v.is_finite())
+            if ![turn.start_s, turn.duration_s, turn.angle_rad]
+                .iter()
+                .all(|v| v.is_finite())
                 || turn.duration_s <= 0.0
             {
                 return bad(format!("turn {i} has a non-finite value or no duration"));
@@ -305,7 +329,11 @@ impl Planner {
         let end = self.t + duration_s;
         let mut next = self.t + rng.random_range(2.0..10.0);
         while next + 3.0 < end {
-            let degrees = if rng.random_bool(0.1) { 180.0 } else { rng.random_range(15.0..120.0) };
+            let degrees = if rng.random_bool(0.1) {
+                180.0
+            } else {
+                rng.random_range(15.0..120.0)
+            };
             let done = self.turn(next, f64::to_radians(degrees) * sign(rng), rng);
             next = done + rng.random_range(3.0..12.0);
         }
@@ -466,7 +494,10 @@ mod tests {
         let p = person();
         for seed in 0..20 {
             let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
-            let style = ScenarioStyle { speed_factors: (0.8, 1.2), stairs: true };
+            let style = ScenarioStyle {
+                speed_factors: (0.8, 1.2),
+                stairs: true,
+            };
             let s = Scenario::random(&p, style, 240.0, &mut rng).unwrap();
             assert!((s.duration_s - 240.0).abs() < 1e-9);
             assert_eq!(s.segments[0].activity, Activity::Stand);
@@ -476,7 +507,10 @@ mod tests {
             assert!(s.segments.iter().any(|g| g.activity == Activity::Walk));
         }
         let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(0);
-        let style = ScenarioStyle { speed_factors: (1.0, 1.0), stairs: false };
+        let style = ScenarioStyle {
+            speed_factors: (1.0, 1.0),
+            stairs: false,
+        };
         assert!(Scenario::random(&p, style, 10.0, &mut rng).is_err());
     }
 
@@ -486,8 +520,16 @@ mod tests {
         assert!(Scenario::new(0.0, 0.0, vec![], vec![]).is_err());
         assert!(Scenario::new(0.0, 0.0, vec![Segment::stand(&p, 0.5)], vec![]).is_err());
         let turns = vec![
-            Turn { start_s: 1.0, duration_s: 2.0, angle_rad: 1.0 },
-            Turn { start_s: 2.0, duration_s: 1.0, angle_rad: 1.0 },
+            Turn {
+                start_s: 1.0,
+                duration_s: 2.0,
+                angle_rad: 1.0,
+            },
+            Turn {
+                start_s: 2.0,
+                duration_s: 1.0,
+                angle_rad: 1.0,
+            },
         ];
         assert!(Scenario::new(0.0, 0.0, vec![Segment::stand(&p, 5.0)], turns).is_err());
     }
@@ -498,7 +540,11 @@ mod tests {
         let s = Scenario::new(
             0.3,
             0.0,
-            vec![Segment::stand(&p, 2.0), Segment::walk(&p, 1.0, 20.0), Segment::stand(&p, 3.0)],
+            vec![
+                Segment::stand(&p, 2.0),
+                Segment::walk(&p, 1.0, 20.0),
+                Segment::stand(&p, 3.0),
+            ],
             vec![],
         )
         .unwrap();
@@ -510,7 +556,11 @@ mod tests {
         let end = states.last().unwrap().frame.position;
         // The ramps up and down are symmetric smootherstep halves: each loses half its duration.
         let expected = p.speed_m_s * 20.0;
-        assert!((end.norm() - expected).abs() < 1e-6, "{} {expected}", end.norm());
+        assert!(
+            (end.norm() - expected).abs() < 1e-6,
+            "{} {expected}",
+            end.norm()
+        );
         assert!((end.y.atan2(end.x) - 0.3).abs() < 1e-9);
         // The phase advanced 2π per step.
         let steps = (states[n - 1].phase.value - states[0].phase.value) / TAU;

@@ -35,9 +35,10 @@ const MOUNT_SCATTER_RAD: f64 = 0.08;
 const TROLLEY_HEIGHT_M: f64 = 0.95;
 /// The speed at which the trolley's wheel vibration has its nominal level (m/s).
 const TROLLEY_REFERENCE_SPEED_M_S: f64 = 1.2;
-/// Band of the trolley wheels' vibration (Hz), under the 40 Hz pass band of the 200 → 100 Hz
-/// decimation so that sampling the analytic motion needs no anti-alias filter.
-const VIBRATION_BAND_HZ: (f64, f64) = (12.0, 30.0);
+/// Band of the trolley wheels' vibration (Hz): under the 40 Hz pass band of the 200 → 100 Hz
+/// decimation, so that sampling the analytic motion needs no anti-alias filter, and low enough
+/// that the 100 Hz angular-velocity labels still resolve it.
+const VIBRATION_BAND_HZ: (f64, f64) = (8.0, 20.0);
 /// Band of the hand tremor (Hz).
 const TREMOR_BAND_HZ: (f64, f64) = (4.0, 10.0);
 /// Band of slow changes of how the device is held or where the head looks (Hz).
@@ -100,9 +101,18 @@ impl Placement {
     /// stairs with a trolley.
     pub fn scenario_style(self) -> ScenarioStyle {
         match self {
-            Placement::HandheldFast => ScenarioStyle { speed_factors: (1.2, 1.5), stairs: true },
-            Placement::Trolley => ScenarioStyle { speed_factors: (0.75, 1.1), stairs: false },
-            _ => ScenarioStyle { speed_factors: (0.7, 1.3), stairs: true },
+            Placement::HandheldFast => ScenarioStyle {
+                speed_factors: (1.2, 1.5),
+                stairs: true,
+            },
+            Placement::Trolley => ScenarioStyle {
+                speed_factors: (0.75, 1.1),
+                stairs: false,
+            },
+            _ => ScenarioStyle {
+                speed_factors: (0.7, 1.3),
+                stairs: true,
+            },
         }
     }
 }
@@ -122,7 +132,10 @@ impl FromStr for Placement {
             .find(|p| p.name() == s || p.ridi_name() == s)
             .ok_or_else(|| {
                 let names: Vec<_> = Placement::ALL.iter().map(|p| p.name()).collect();
-                Error::invalid(format!("unknown placement {s:?} (expected one of {})", names.join(", ")))
+                Error::invalid(format!(
+                    "unknown placement {s:?} (expected one of {})",
+                    names.join(", ")
+                ))
             })
     }
 }
@@ -152,11 +165,23 @@ pub struct DeviceMotion {
 impl DeviceMotion {
     pub fn new<R: Rng>(placement: Placement, person: &Person, rng: &mut R) -> DeviceMotion {
         let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
-        let none = || [Oscillation::none(), Oscillation::none(), Oscillation::none()];
+        let none = || {
+            [
+                Oscillation::none(),
+                Oscillation::none(),
+                Oscillation::none(),
+            ]
+        };
         let mut turn = none();
         let mut shift = none();
         let drift = |rng: &mut R, rms_deg: f64| {
-            Oscillation::random(rng, rms_deg.to_radians(), DRIFT_BAND_HZ.0, DRIFT_BAND_HZ.1, TERMS)
+            Oscillation::random(
+                rng,
+                rms_deg.to_radians(),
+                DRIFT_BAND_HZ.0,
+                DRIFT_BAND_HZ.1,
+                TERMS,
+            )
         };
         let mount = match placement {
             Placement::Handheld => {
@@ -165,7 +190,13 @@ impl DeviceMotion {
                     Oscillation::random(rng, rms, DRIFT_BAND_HZ.0, DRIFT_BAND_HZ.1, TERMS)
                 });
                 // Tremor rides on the slow drift of the pitch (about the body's lateral axis).
-                let tremor = Oscillation::random(rng, 0.3f64.to_radians(), TREMOR_BAND_HZ.0, TREMOR_BAND_HZ.1, TERMS);
+                let tremor = Oscillation::random(
+                    rng,
+                    0.3f64.to_radians(),
+                    TREMOR_BAND_HZ.0,
+                    TREMOR_BAND_HZ.1,
+                    TERMS,
+                );
                 turn[1] = turn[1].clone().plus(tremor);
                 let tilt = rng.random_range(25.0f64..50.0).to_radians();
                 // Screen up, top forward, then the top raised toward the face.
@@ -190,9 +221,18 @@ impl DeviceMotion {
                 let vibration = |rng: &mut R, rms: f64| {
                     Oscillation::random(rng, rms, VIBRATION_BAND_HZ.0, VIBRATION_BAND_HZ.1, TERMS)
                 };
-                // Displacement RMS of about 0.3 m/s² at 20 Hz; tilt of about 0.1°.
-                shift = [vibration(rng, 5e-6), vibration(rng, 5e-6), vibration(rng, 2e-5)];
-                turn = [vibration(rng, 0.002), vibration(rng, 0.002), Oscillation::none()];
+                // About 0.3 m/s² RMS of vertical vibration, a third of it sideways; a tilt
+                // vibration of about 0.01° (0.02 rad/s).
+                shift = [
+                    vibration(rng, 1.2e-5),
+                    vibration(rng, 1.2e-5),
+                    vibration(rng, 4e-5),
+                ];
+                turn = [
+                    vibration(rng, 2e-4),
+                    vibration(rng, 2e-4),
+                    Oscillation::none(),
+                ];
                 device_axes(x, z)
             }
             Placement::Head => {
@@ -261,7 +301,10 @@ impl DeviceMotion {
             Placement::Handheld => wobble(&body.then(&at(0.30, -0.12, 0.38)), one),
             Placement::HandheldFast => body
                 .then(&at(0.0, -0.19, 0.45))
-                .then(&rot(1, g * (stride + Jet::constant(FRAC_PI_2)).sin() * self.arm_swing_rad))
+                .then(&rot(
+                    1,
+                    g * (stride + Jet::constant(FRAC_PI_2)).sin() * self.arm_swing_rad,
+                ))
                 .then(&at(0.0, 0.0, -0.62)),
             Placement::Pocket => body
                 .then(&at(0.0, -0.09, -0.05))
@@ -274,12 +317,16 @@ impl DeviceMotion {
                 .then(&at(0.0, 0.0, -0.45)),
             Placement::Body => wobble(&body.then(&at(0.12, 0.0, 0.35)), one),
             Placement::Trolley => {
-                let cart = state.frame.then(&Kinematics::translation(Vector3Jet::constant(
-                    Vector3::new(0.55 * s, 0.0, TROLLEY_HEIGHT_M),
-                )));
+                let cart = state
+                    .frame
+                    .then(&Kinematics::translation(Vector3Jet::constant(
+                        Vector3::new(0.55 * s, 0.0, TROLLEY_HEIGHT_M),
+                    )));
                 wobble(&cart, state.speed * (1.0 / TROLLEY_REFERENCE_SPEED_M_S))
             }
-            Placement::Head => wobble(&body.then(&at(0.0, 0.0, 0.6)), one).then(&at(0.08, 0.0, 0.1)),
+            Placement::Head => {
+                wobble(&body.then(&at(0.0, 0.0, 0.6)), one).then(&at(0.08, 0.0, 0.1))
+            }
         };
         holder.then(&Kinematics::fixed(self.mount))
     }

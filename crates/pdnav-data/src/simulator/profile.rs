@@ -92,7 +92,13 @@ impl Oscillation {
 
     /// `count` sinusoids with frequencies uniform in `[low_hz, high_hz]`, random phases, and equal
     /// amplitudes scaled so that the sum's RMS is `rms`.
-    pub fn random<R: Rng>(rng: &mut R, rms: f64, low_hz: f64, high_hz: f64, count: usize) -> Oscillation {
+    pub fn random<R: Rng>(
+        rng: &mut R,
+        rms: f64,
+        low_hz: f64,
+        high_hz: f64,
+        count: usize,
+    ) -> Oscillation {
         let amplitude = rms * (2.0 / count.max(1) as f64).sqrt();
         let terms = (0..count)
             .map(|_| {
@@ -144,8 +150,7 @@ impl HermiteIntegral {
     /// records the starting sample.
     pub fn advance(&mut self, step_s: f64, x: Jet) -> Jet {
         if let Some((x0, d0)) = self.last {
-            self.integral +=
-                0.5 * step_s * (x0 + x.value) + step_s * step_s / 12.0 * (d0 - x.rate);
+            self.integral += 0.5 * step_s * (x0 + x.value) + step_s * step_s / 12.0 * (d0 - x.rate);
         }
         self.last = Some((x.value, x.rate));
         Jet::new(self.integral, x.value, x.rate)
@@ -162,8 +167,16 @@ mod tests {
         let p = RampProfile::new(
             1.0,
             vec![
-                Ramp { start_s: 2.0, duration_s: 1.0, delta: 2.0 },
-                Ramp { start_s: 5.0, duration_s: 2.0, delta: -3.0 },
+                Ramp {
+                    start_s: 2.0,
+                    duration_s: 1.0,
+                    delta: 2.0,
+                },
+                Ramp {
+                    start_s: 5.0,
+                    duration_s: 2.0,
+                    delta: -3.0,
+                },
             ],
         );
         assert_eq!(p.eval(0.0), Jet::constant(1.0));
@@ -179,7 +192,10 @@ mod tests {
             let j = p.eval(t);
             let d = (p.eval(t + h).value - p.eval(t - h).value) / (2.0 * h);
             let dd = (p.eval(t + h).rate - p.eval(t - h).rate) / (2.0 * h);
-            assert!((j.rate - d).abs() < 1e-8 && (j.accel - dd).abs() < 1e-6, "{t}");
+            assert!(
+                (j.rate - d).abs() < 1e-8 && (j.accel - dd).abs() < 1e-6,
+                "{t}"
+            );
         }
         for t in [2.0, 3.0 - 1e-12, 5.0, 7.0 - 1e-12] {
             let j = p.eval(t);
@@ -192,7 +208,10 @@ mod tests {
         let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(3);
         let o = Oscillation::random(&mut rng, 0.5, 0.2, 0.4, 4);
         let n = 200_000;
-        let ms: f64 = (0..n).map(|k| o.eval(k as f64 * 0.05).value.powi(2)).sum::<f64>() / n as f64;
+        let ms: f64 = (0..n)
+            .map(|k| o.eval(k as f64 * 0.05).value.powi(2))
+            .sum::<f64>()
+            / n as f64;
         assert!((ms.sqrt() - 0.5).abs() < 0.02, "{}", ms.sqrt());
         assert!(o.max_frequency_hz() <= 0.4);
     }

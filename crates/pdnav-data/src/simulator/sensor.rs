@@ -71,7 +71,9 @@ impl SensorErrors {
             .chain(&self.scale_error)
             .chain(self.misalignment.iter().flatten());
         if all.any(|v| !v.is_finite()) {
-            return Err(Error::invalid(format!("{what} errors: non-finite bias, scale or misalignment")));
+            return Err(Error::invalid(format!(
+                "{what} errors: non-finite bias, scale or misalignment"
+            )));
         }
         Ok(())
     }
@@ -130,7 +132,8 @@ impl SensorSpec {
                 }
             }
         }
-        let mut spread = |x: f64| x * rng.random_range(1.0 - UNIT_NOISE_SPREAD..1.0 + UNIT_NOISE_SPREAD);
+        let mut spread =
+            |x: f64| x * rng.random_range(1.0 - UNIT_NOISE_SPREAD..1.0 + UNIT_NOISE_SPREAD);
         SensorErrors {
             noise_density: spread(self.noise_density),
             bias_instability: spread(self.bias_instability),
@@ -163,17 +166,17 @@ const MAGNETOMETER: SensorSpec = SensorSpec {
 };
 
 /// The simulated phones: levels of consumer MEMS IMUs (gyro noise 0.005–0.015 °/s/√Hz,
-/// accelerometer 120–250 µg/√Hz, bias instability 10–30 °/h and 0.05–0.1 mg), with constant
-/// biases small enough to be the residual after the phone's own calibration.
+/// accelerometer 120–250 µg/√Hz, bias instability 6–16 °/h and 0.05–0.1 mg), with constant
+/// gyro biases of 0.1–0.3 mrad/s: the residual after the phone's own bias calibration.
 pub const DEVICE_MODELS: [DeviceModel; 3] = [
     DeviceModel {
         name: "sim-phone-a",
         gyro: SensorSpec {
             noise_density: 1.0e-4,
-            bias_instability: 5.0e-5,
+            bias_instability: 3.0e-5,
             bias_correlation_s: 200.0,
             bias_random_walk: 2.0e-6,
-            constant_bias_sd: 3.0e-4,
+            constant_bias_sd: 1.0e-4,
             scale_error_sd: 0.003,
             misalignment_sd: 1.0e-3,
         },
@@ -192,10 +195,10 @@ pub const DEVICE_MODELS: [DeviceModel; 3] = [
         name: "sim-phone-b",
         gyro: SensorSpec {
             noise_density: 1.8e-4,
-            bias_instability: 1.0e-4,
+            bias_instability: 5.0e-5,
             bias_correlation_s: 150.0,
             bias_random_walk: 4.0e-6,
-            constant_bias_sd: 5.0e-4,
+            constant_bias_sd: 2.0e-4,
             scale_error_sd: 0.005,
             misalignment_sd: 2.0e-3,
         },
@@ -214,10 +217,10 @@ pub const DEVICE_MODELS: [DeviceModel; 3] = [
         name: "sim-phone-c",
         gyro: SensorSpec {
             noise_density: 2.6e-4,
-            bias_instability: 1.5e-4,
+            bias_instability: 8.0e-5,
             bias_correlation_s: 100.0,
             bias_random_walk: 6.0e-6,
-            constant_bias_sd: 8.0e-4,
+            constant_bias_sd: 3.0e-4,
             scale_error_sd: 0.008,
             misalignment_sd: 3.0e-3,
         },
@@ -280,7 +283,11 @@ impl SensorProcess {
     pub fn measure<R: Rng>(&mut self, truth: &Vector3<f64>, rng: &mut R) -> Vector3<f64> {
         self.markov = self.markov * self.markov_decay + normal3(rng) * self.markov_step_sd;
         self.walk += normal3(rng) * self.walk_step_sd;
-        self.matrix * truth + self.constant_bias + self.markov + self.walk + normal3(rng) * self.white_sd
+        self.matrix * truth
+            + self.constant_bias
+            + self.markov
+            + self.walk
+            + normal3(rng) * self.white_sd
     }
 
     /// The current total bias (constant + Gauss–Markov + random walk).
@@ -313,7 +320,17 @@ mod tests {
     #[test]
     fn axis_matrix_is_misalignment_times_scale() {
         let m = errors().axis_matrix();
-        let expected = Matrix3::new(1.01, 0.001 * 0.98, 0.0, 0.0, 0.98, -0.002, 0.003 * 1.01, 0.0, 1.0);
+        let expected = Matrix3::new(
+            1.01,
+            0.001 * 0.98,
+            0.0,
+            0.0,
+            0.98,
+            -0.002,
+            0.003 * 1.01,
+            0.0,
+            1.0,
+        );
         assert!((m - expected).norm() < 1e-15, "{m}");
     }
 

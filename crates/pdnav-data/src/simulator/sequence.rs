@@ -60,7 +60,10 @@ impl SequenceSpec {
         self.scenario.validate()?;
         self.imu.validate()?;
         if self.samples < 2 {
-            return Err(Error::invalid(format!("sequence {}: needs at least 2 samples", self.name)));
+            return Err(Error::invalid(format!(
+                "sequence {}: needs at least 2 samples",
+                self.name
+            )));
         }
         if self.duration_s() > self.scenario.duration_s + 1e-9 {
             return Err(Error::invalid(format!(
@@ -71,7 +74,10 @@ impl SequenceSpec {
         let finite = self.magnetic_field_ut.iter().all(|v| v.is_finite())
             && self.rv_heading_offset_rad.is_finite();
         if !finite {
-            return Err(Error::invalid(format!("sequence {}: non-finite field or offset", self.name)));
+            return Err(Error::invalid(format!(
+                "sequence {}: non-finite field or offset",
+                self.name
+            )));
         }
         Ok(())
     }
@@ -151,18 +157,24 @@ pub fn simulate_sequence(spec: &SequenceSpec) -> Result<SimulatedSequence> {
         let ideal_acce = device.specific_force(GRAVITY_M_S2);
         let gyro = gyro_sensor.measure(&ideal_gyro, &mut rng);
         let acce = accel_sensor.measure(&ideal_acce, &mut rng);
-        let magnet =
-            magnet_sensor.measure(&device.orientation.inverse_transform_vector(&field), &mut rng);
+        let magnet = magnet_sensor.measure(
+            &device.orientation.inverse_transform_vector(&field),
+            &mut rng,
+        );
         let filter = match &mut filter {
             Some(f) => {
                 f.update(&gyro, &acce, dt);
                 f
             }
             // The phone's fusion has settled before the recording starts: true tilt, own heading.
-            None => filter.insert(OrientationFilter::new(rv_offset * device.orientation, GRAVITY_M_S2)),
+            None => filter.insert(OrientationFilter::new(
+                rv_offset * device.orientation,
+                GRAVITY_M_S2,
+            )),
         };
         let grav = filter.gravity();
-        out.time_ns.push(spec.start_time_ns + k as i64 * SAMPLE_PERIOD_NS);
+        out.time_ns
+            .push(spec.start_time_ns + k as i64 * SAMPLE_PERIOD_NS);
         out.position.push(device.position);
         out.orientation.push(device.orientation);
         out.gyro.push(gyro);
@@ -176,8 +188,15 @@ pub fn simulate_sequence(spec: &SequenceSpec) -> Result<SimulatedSequence> {
     }
     make_sign_continuous(&mut out.orientation);
     make_sign_continuous(&mut out.rv);
-    if let Some(i) = out.position.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
-        return Err(Error::invalid(format!("sequence {}: non-finite position at sample {i}", spec.name)));
+    if let Some(i) = out
+        .position
+        .iter()
+        .position(|p| !p.iter().all(|v| v.is_finite()))
+    {
+        return Err(Error::invalid(format!(
+            "sequence {}: non-finite position at sample {i}",
+            spec.name
+        )));
     }
     Ok(out)
 }

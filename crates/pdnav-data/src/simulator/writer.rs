@@ -74,7 +74,13 @@ pub fn write_ridi_csv(path: &Path, seq: &SimulatedSequence) -> Result<u64> {
         row.line.clear();
         row.int(i as i64);
         row.int(seq.time_ns[i]);
-        for v in [&seq.gyro[i], &seq.acce[i], &seq.linacce[i], &seq.grav[i], &seq.magnet[i]] {
+        for v in [
+            &seq.gyro[i],
+            &seq.acce[i],
+            &seq.linacce[i],
+            &seq.grav[i],
+            &seq.magnet[i],
+        ] {
             row.single3(v);
         }
         row.double3(&seq.position[i]);
@@ -125,7 +131,8 @@ impl Row {
     }
 
     fn single(&mut self, v: f64) {
-        self.line.extend_from_slice(self.ryu.format(v as f32).as_bytes());
+        self.line
+            .extend_from_slice(self.ryu.format(v as f32).as_bytes());
         self.line.push(b',');
     }
 

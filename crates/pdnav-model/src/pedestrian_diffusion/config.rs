@@ -6,14 +6,15 @@ use std::path::PathBuf;
 use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
-use crate::diffusion::{DpmSolverConfig, TrainingTimesteps, MAX_INFERENCE_STEPS, NUM_TRAIN_TIMESTEPS};
+use crate::diffusion::{
+    DpmSolverConfig, TrainingTimesteps, MAX_INFERENCE_STEPS, NUM_TRAIN_TIMESTEPS,
+};
 use crate::loss::LossConfig;
 use crate::spectra::{
     Standardization, StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS, UNET_INPUT_CHANNELS,
     UNET_OUTPUT_CHANNELS,
 };
-use crate::text::{
-ClipTextConfig, EmbeddedTextConfig, TextEncoderConfig, UnknownCondition};
+use crate::text::{ClipTextConfig, EmbeddedTextConfig, TextEncoderConfig, UnknownCondition};
 use crate::unet::Unet3dConfig;
 use crate::vae::{LatentMode, VaeConfig};
 
@@ -189,7 +190,12 @@ impl PdConfig {
 
     /// Checks that the parts fit together, naming the offending field.
     pub fn validate(&self) -> Result<()> {
-        let fail = |msg: String| Err(Error::invalid(format!("model config '{}': {msg}", self.name)));
+        let fail = |msg: String| {
+            Err(Error::invalid(format!(
+                "model config '{}': {msg}",
+                self.name
+            )))
+        };
         self.unet.validate()?;
         self.vae.validate()?;
         if self.unet.in_channels != UNET_INPUT_CHANNELS
@@ -293,7 +299,10 @@ mod latent_mode_serde {
         match String::deserialize(d)?.as_str() {
             "mean" => Ok(LatentMode::Mean),
             "sample" => Ok(LatentMode::Sample),
-            other => Err(serde::de::Error::unknown_variant(other, &["mean", "sample"])),
+            other => Err(serde::de::Error::unknown_variant(
+                other,
+                &["mean", "sample"],
+            )),
         }
     }
 }

@@ -8,6 +8,7 @@
 //! [`param_ids`] / [`restore_param_ids`] carry optimiser state across a checkpoint.
 //! docs/MODEL.md traces the shapes and lists where pdnav differs from the authors' code.
 
+mod bench;
 mod checkpoint;
 mod config;
 mod counts;
@@ -15,6 +16,7 @@ mod model;
 mod noise;
 mod param_ids;
 
+pub use bench::{time_denoising_pass, PassTimings};
 pub use checkpoint::{load_pd, save_pd, CONFIG_FILE, WEIGHTS_FILE};
 pub use config::{Objective, PdConfig, REGRESSION_TIMESTEP};
 pub use counts::{ParameterCounts, WindowFlops};

@@ -217,7 +217,9 @@ impl PedestrianDiffusion {
     /// an error rather than silently cut.
     pub fn text_context(&self, prompts: &[String], device: &Device) -> Result<Tensor<3>> {
         if prompts.is_empty() {
-            return Err(Error::invalid("no prompts given (one per window, or one for all)"));
+            return Err(Error::invalid(
+                "no prompts given (one per window, or one for all)",
+            ));
         }
         let mut distinct: Vec<&str> = Vec::new();
         let mut index_of: HashMap<&str, usize> = HashMap::new();
@@ -265,7 +267,13 @@ impl PedestrianDiffusion {
     }
 
     /// The sampling loop on an evaluation-mode model.
-    fn sample(&self, imu: Tensor<3>, text: Tensor<3>, steps: usize, seed: u64) -> Result<Tensor<3>> {
+    fn sample(
+        &self,
+        imu: Tensor<3>,
+        text: Tensor<3>,
+        steps: usize,
+        seed: u64,
+    ) -> Result<Tensor<3>> {
         if !(1..=MAX_INFERENCE_STEPS).contains(&steps) {
             return Err(Error::invalid(format!(
                 "inference needs 1 to {MAX_INFERENCE_STEPS} steps, got {steps}"

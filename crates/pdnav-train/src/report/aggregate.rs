@@ -7,8 +7,8 @@
 //! timestep of every sequence (the authors' choice, with torch's sample std); that needs the
 //! per-step [`Moments`] of each sequence.
 
-use pdnav_core::metrics::{McsPooling, Protocol, ProtocolName};
 use crate::{Error, Result};
+use pdnav_core::metrics::{McsPooling, Protocol, ProtocolName};
 use serde::{Deserialize, Serialize};
 
 use super::model::{MetricSet, PoseMetrics, SequenceResult};
@@ -223,7 +223,10 @@ pub fn summarize(
     })
 }
 
-fn summarize_pose(poses: &[&PoseMetrics], aggregation: &Aggregation) -> Result<Option<PoseSummary>> {
+fn summarize_pose(
+    poses: &[&PoseMetrics],
+    aggregation: &Aggregation,
+) -> Result<Option<PoseSummary>> {
     let position: Vec<&MetricSet> = poses.iter().map(|p| &p.position).collect();
     let orientation: Vec<&MetricSet> = poses
         .iter()
@@ -286,7 +289,13 @@ impl DatasetSummary {
             .flat_map(|p| [Some(&p.position), p.orientation.as_ref()])
             .flatten();
         for set in sets {
-            let stats = [Some(set.ate), Some(set.rte), set.tlr, Some(set.mcs), set.rpe];
+            let stats = [
+                Some(set.ate),
+                Some(set.rte),
+                set.tlr,
+                Some(set.mcs),
+                set.rpe,
+            ];
             if let Some(s) = stats
                 .iter()
                 .flatten()

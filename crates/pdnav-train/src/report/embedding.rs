@@ -121,7 +121,11 @@ impl Embedding {
                 self.labels.len()
             )));
         }
-        if let Some(i) = self.points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        if let Some(i) = self
+            .points
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
             return Err(Error::invalid(format!(
                 "embedding '{}': point {i} is not finite",
                 self.title

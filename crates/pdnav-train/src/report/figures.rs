@@ -29,7 +29,12 @@ pub fn trajectory_overlay(sequence: &SequenceResult) -> Option<String> {
             ESTIMATE_COLOUR,
         ));
     if let Some(start) = overlay.gt_xy.first() {
-        plot = plot.with_series(Series::new("start", vec![*start], Style::Points(4.5), START_COLOUR));
+        plot = plot.with_series(Series::new(
+            "start",
+            vec![*start],
+            Style::Points(4.5),
+            START_COLOUR,
+        ));
     }
     Some(plot.render())
 }
@@ -121,7 +126,12 @@ pub fn metric_vs_steps(sweep: &StepsSweep, quantity: Quantity, metric: Metric) -
             })
             .collect();
         if !points.is_empty() {
-            plot = plot.with_series(Series::new(dataset, points, Style::LinePoints(3.0), colour(i)));
+            plot = plot.with_series(Series::new(
+                dataset,
+                points,
+                Style::LinePoints(3.0),
+                colour(i),
+            ));
         }
     }
     (!plot.series.is_empty()).then(|| plot.render())
@@ -129,7 +139,8 @@ pub fn metric_vs_steps(sweep: &StepsSweep, quantity: Quantity, metric: Metric) -
 
 /// The embedding as a scatter plot, one colour per label, with a legend.
 pub fn embedding_scatter(embedding: &Embedding) -> String {
-    let mut plot = Plot::new(embedding.title.clone(), "dimension 1", "dimension 2").with_size(420.0, 360.0);
+    let mut plot =
+        Plot::new(embedding.title.clone(), "dimension 1", "dimension 2").with_size(420.0, 360.0);
     for (i, class) in embedding.classes().into_iter().enumerate() {
         let points = embedding
             .points

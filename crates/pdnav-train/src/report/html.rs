@@ -52,8 +52,9 @@ pub fn render_html(report: &EvalReport) -> String {
     }
     let _ = writeln!(s, "</ul></nav>");
 
-    let (appendix, main): (Vec<&Table>, Vec<&Table>) =
-        all_tables.iter().partition(|t| t.id.starts_with("sequences-"));
+    let (appendix, main): (Vec<&Table>, Vec<&Table>) = all_tables
+        .iter()
+        .partition(|t| t.id.starts_with("sequences-"));
     for t in main {
         s.push_str(&render_table(t));
         if t.id == "steps" {
@@ -62,7 +63,10 @@ pub fn render_html(report: &EvalReport) -> String {
     }
     s.push_str(&overlay_figures(report));
     if !report.embeddings.is_empty() {
-        let _ = writeln!(s, "<h2 id=\"embeddings\">Embeddings</h2>\n<div class=\"figures\">");
+        let _ = writeln!(
+            s,
+            "<h2 id=\"embeddings\">Embeddings</h2>\n<div class=\"figures\">"
+        );
         for e in &report.embeddings {
             let _ = writeln!(
                 s,
@@ -112,7 +116,11 @@ pub fn render_table(table: &Table) -> String {
             Row::Cells(cells) => {
                 s.push_str("<tr>");
                 for (i, c) in cells.iter().enumerate() {
-                    let class = if i < table.text_columns { "" } else { " class=\"num\"" };
+                    let class = if i < table.text_columns {
+                        ""
+                    } else {
+                        " class=\"num\""
+                    };
                     let _ = write!(s, "<td{class}>{}</td>", escape(c));
                 }
                 s.push_str("</tr>\n");

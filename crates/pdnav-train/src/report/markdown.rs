@@ -74,7 +74,11 @@ pub fn render_table(table: &Table) -> String {
     s
 }
 
-/// Text safe inside a table cell: pipes escaped, line breaks flattened.
+/// Text safe inside a table cell: pipes escaped, angle brackets as entities (so that a label is
+/// never taken for an HTML tag), line breaks flattened.
 fn cell(text: &str) -> String {
-    text.replace('|', "\\|").replace(['\n', '\r'], " ")
+    text.replace('|', "\\|")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace(['\n', '\r'], " ")
 }

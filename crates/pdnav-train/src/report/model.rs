@@ -6,9 +6,9 @@
 
 use std::collections::BTreeMap;
 
+use crate::{Error, Result};
 use pdnav_core::metrics::SequenceMetrics;
 use pdnav_core::trajectory::Trajectory;
-use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::aggregate::{summarize_by_dataset, Aggregation, DatasetSummary, Moments};
@@ -297,7 +297,8 @@ impl TrajectoryOverlay {
 /// One model (same label and prompt) at several inference step counts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StepsSweep {
-    /// Sorted by increasing steps.
+    /// Sorted by increasing steps. Only the headline runs' overlays are drawn, so these can leave
+    /// [`SequenceResult::overlay`] empty (which keeps the JSON small).
     pub runs: Vec<ModelRun>,
 }
 
@@ -332,7 +333,7 @@ impl StepsSweep {
     }
 }
 
-/// The same model evaluated with known and with "unknown" prompts.
+/// The same model evaluated with known and with "unknown" prompts (overlays not drawn).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PromptAblation {
     pub known: ModelRun,

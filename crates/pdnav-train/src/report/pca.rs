@@ -40,7 +40,9 @@ impl Pca {
         let d = check_features(data)?;
         let n = data.len();
         if n < 2 {
-            return Err(Error::invalid(format!("PCA needs at least 2 points, got {n}")));
+            return Err(Error::invalid(format!(
+                "PCA needs at least 2 points, got {n}"
+            )));
         }
         if k == 0 || k > d {
             return Err(Error::invalid(format!(
@@ -96,7 +98,10 @@ impl Pca {
                 let explained_variance: Vec<f64> = values[..k].iter().map(|v| v.max(0.0)).collect();
                 return Ok(Pca {
                     mean,
-                    explained_variance_ratio: explained_variance.iter().map(|v| v / total).collect(),
+                    explained_variance_ratio: explained_variance
+                        .iter()
+                        .map(|v| v / total)
+                        .collect(),
                     explained_variance,
                     components,
                 });
@@ -140,7 +145,9 @@ fn combine(rows: &[Vec<f64>], vectors: &[Vec<f64>]) -> Vec<Vec<f64>> {
         .map(|j| {
             let mut out = vec![0.0; d];
             for (row, coeffs) in rows.iter().zip(vectors) {
-                out.iter_mut().zip(row).for_each(|(o, r)| *o += coeffs[j] * r);
+                out.iter_mut()
+                    .zip(row)
+                    .for_each(|(o, r)| *o += coeffs[j] * r);
             }
             out
         })
@@ -157,7 +164,10 @@ fn orthonormalize(basis: &mut [Vec<f64>], rng: &mut SplitMix64) {
                 for j in 0..i {
                     let p = dot(&basis[i], &basis[j]);
                     let (head, tail) = basis.split_at_mut(i);
-                    tail[0].iter_mut().zip(&head[j]).for_each(|(a, b)| *a -= p * b);
+                    tail[0]
+                        .iter_mut()
+                        .zip(&head[j])
+                        .for_each(|(a, b)| *a -= p * b);
                 }
             }
             let after = dot(&basis[i], &basis[i]).sqrt();
@@ -196,15 +206,16 @@ fn symmetric_eigen(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
                 let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let s = t * c;
-                for r in 0..m {
-                    let (arp, arq) = (a[r][p], a[r][q]);
-                    a[r][p] = c * arp - s * arq;
-                    a[r][q] = s * arp + c * arq;
+                for row in a.iter_mut() {
+                    let (arp, arq) = (row[p], row[q]);
+                    row[p] = c * arp - s * arq;
+                    row[q] = s * arp + c * arq;
                 }
-                for r in 0..m {
-                    let (apr, aqr) = (a[p][r], a[q][r]);
-                    a[p][r] = c * apr - s * aqr;
-                    a[q][r] = s * apr + c * aqr;
+                let (head, tail) = a.split_at_mut(q);
+                for (x, y) in head[p].iter_mut().zip(tail[0].iter_mut()) {
+                    let (apr, aqr) = (*x, *y);
+                    *x = c * apr - s * aqr;
+                    *y = s * apr + c * aqr;
                 }
                 for row in v.iter_mut() {
                     let (vp, vq) = (row[p], row[q]);
@@ -225,10 +236,10 @@ fn symmetric_eigen(mut a: Vec<Vec<f64>>) -> (Vec<f64>, Vec<Vec<f64>>) {
 }
 
 fn fix_sign(mut c: Vec<f64>) -> Vec<f64> {
-    let largest = c
-        .iter()
-        .copied()
-        .fold(0.0_f64, |best, x| if x.abs() > best.abs() { x } else { best });
+    let largest = c.iter().copied().fold(
+        0.0_f64,
+        |best, x| if x.abs() > best.abs() { x } else { best },
+    );
     if largest < 0.0 {
         c.iter_mut().for_each(|x| *x = -*x);
     }

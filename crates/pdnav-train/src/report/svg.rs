@@ -36,7 +36,12 @@ pub struct Series {
 }
 
 impl Series {
-    pub fn new(label: impl Into<String>, points: Vec<[f64; 2]>, style: Style, colour: &str) -> Self {
+    pub fn new(
+        label: impl Into<String>,
+        points: Vec<[f64; 2]>,
+        style: Style,
+        colour: &str,
+    ) -> Self {
         Series {
             label: label.into(),
             points,
@@ -71,7 +76,11 @@ const PADDING: f64 = 0.05;
 const TARGET_TICKS: f64 = 5.0;
 
 impl Plot {
-    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
         Plot {
             title: title.into(),
             x_label: x_label.into(),
@@ -202,9 +211,8 @@ impl Plot {
         );
         // Data.
         for series in &self.series {
-            let screen = |p: &[f64; 2]| {
-                (p[0].is_finite() && p[1].is_finite()).then(|| (px(p[0]), py(p[1])))
-            };
+            let screen =
+                |p: &[f64; 2]| (p[0].is_finite() && p[1].is_finite()).then(|| (px(p[0]), py(p[1])));
             if let Style::Line | Style::LinePoints(_) = series.style {
                 for run in series.points.split(|p| screen(p).is_none()) {
                     if run.len() < 2 {
@@ -212,7 +220,7 @@ impl Plot {
                     }
                     let pts: Vec<String> = run
                         .iter()
-                        .filter_map(|p| screen(p))
+                        .filter_map(&screen)
                         .map(|(x, y)| format!("{x:.2},{y:.2}"))
                         .collect();
                     let _ = write!(
@@ -224,7 +232,7 @@ impl Plot {
                 }
             }
             if let Style::Points(r) | Style::LinePoints(r) = series.style {
-                for (x, y) in series.points.iter().filter_map(|p| screen(p)) {
+                for (x, y) in series.points.iter().filter_map(screen) {
                     let _ = write!(
                         s,
                         r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r:.2}" fill="{}"/>"#,

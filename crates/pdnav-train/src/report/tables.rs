@@ -175,6 +175,9 @@ fn groups(run: &ModelRun) -> Vec<&DatasetSummary> {
     g
 }
 
+/// Chooses position or orientation from a summary.
+type PickSet = fn(&PoseSummary) -> Option<&SummarySet>;
+
 /// The paper's "overall performance" table for one run (3D): per data set and in total,
 /// orientation then position.
 pub fn performance_table(report: &EvalReport, run: &ModelRun, index: usize) -> Table {
@@ -183,14 +186,12 @@ pub fn performance_table(report: &EvalReport, run: &ModelRun, index: usize) -> T
         .per_dataset
         .iter()
         .any(|d| d.summary_3d.orientation.is_some());
-    let sections: [(&str, fn(&PoseSummary) -> Option<&SummarySet>); 2] = [
-        ("Orientation (rad)", |p| p.orientation.as_ref()),
-        ("Position (m)", |p| Some(&p.position)),
-    ];
+    let mut sections: Vec<(&str, PickSet)> = Vec::new();
+    if has_orientation {
+        sections.push(("Orientation (rad)", |p| p.orientation.as_ref()));
+    }
+    sections.push(("Position (m)", |p| Some(&p.position)));
     for (name, pick) in sections {
-        if name.starts_with("Orientation") && !has_orientation {
-            continue;
-        }
         rows.push(Row::Section(name.into()));
         for d in groups(run) {
             let set = pick(&d.summary_3d);

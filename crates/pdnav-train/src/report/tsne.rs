@@ -140,7 +140,11 @@ pub(crate) fn conditional_affinities(d2: &[Vec<f64>], perplexity: f64) -> Result
                 }
                 if diff > 0.0 {
                     lo = beta;
-                    beta = if hi.is_finite() { (beta + hi) / 2.0 } else { beta * 2.0 };
+                    beta = if hi.is_finite() {
+                        (beta + hi) / 2.0
+                    } else {
+                        beta * 2.0
+                    };
                 } else {
                     hi = beta;
                     beta = (beta + lo) / 2.0;
@@ -247,7 +251,11 @@ mod tests {
         let data: Vec<Vec<f64>> = (0..40)
             .map(|i| {
                 let t = i as f64;
-                vec![(t * 0.37).sin() * 3.0, (t * 0.11).cos() * 50.0, t * t * 0.01]
+                vec![
+                    (t * 0.37).sin() * 3.0,
+                    (t * 0.11).cos() * 50.0,
+                    t * t * 0.01,
+                ]
             })
             .collect();
         for perplexity in [2.5, 10.0, 30.0] {

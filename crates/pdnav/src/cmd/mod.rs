@@ -2,6 +2,9 @@
 
 pub mod bench;
 pub mod convert;
+pub mod demo;
+pub mod eval;
+pub mod infer;
 pub mod inspect;
 pub mod metrics;
 pub mod model;

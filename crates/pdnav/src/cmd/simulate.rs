@@ -38,7 +38,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         people: args.people,
         sequence_minutes: args.sequence_minutes,
     };
-    let total: usize = plan(&config)?.sequences.iter().map(|s| s.spec.samples).sum();
+    let total: usize = plan(&config)?
+        .sequences
+        .iter()
+        .map(|s| s.spec.samples)
+        .sum();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {percent:>3}% {elapsed_precise} eta {eta} {msg}")
@@ -46,7 +50,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let report = simulate_dataset(&config, &args.out, &mut |p| {
         bar.inc(p.samples as u64);
-        let what = if p.skipped { "already done" } else { "simulated" };
+        let what = if p.skipped {
+            "already done"
+        } else {
+            "simulated"
+        };
         bar.set_message(format!("{}/{} {} ({what})", p.index + 1, p.total, p.name));
     })
     .with_context(|| format!("simulating into {}", args.out.display()))?;

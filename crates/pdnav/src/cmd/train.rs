@@ -39,6 +39,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Stop after this many steps as Ctrl-C does, saving a checkpoint (for tests).
+    #[arg(long, hide = true)]
+    pub stop_after: Option<usize>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -51,7 +54,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let options = TrainOptions {
         resume: run_args.resume,
         progress: !run_args.quiet,
-        stop_after: None,
+        stop_after: run_args.stop_after,
     };
     let report = if vae {
         train_vae(&config, &run_dir, &options)

@@ -81,16 +81,16 @@ mod tests {
     use super::*;
     use pdnav_core::trajectory::yaw;
 
-    /// A phone swinging in pitch and roll while its carrier turns; returns the true device ->
-    /// world orientations with the accelerometer (1 m/s² horizontal sway included) and gyro.
-    fn swinging(
-        n: usize,
-        dt: f64,
-    ) -> (
+    /// True device -> world orientations, accelerometer and gyro.
+    type Swinging = (
         Vec<UnitQuaternion<f64>>,
         Vec<Vector3<f64>>,
         Vec<Vector3<f64>>,
-    ) {
+    );
+
+    /// A phone swinging in pitch and roll while its carrier turns; returns the true device ->
+    /// world orientations with the accelerometer (1 m/s² horizontal sway included) and gyro.
+    fn swinging(n: usize, dt: f64) -> Swinging {
         let q = |t: f64| {
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.3 * t)
                 * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.5 + 0.2 * (2.0 * t).sin())

@@ -1,0 +1,115 @@
+//! Wall-clock timing of one denoising pass, for `pdnav bench`.
+//!
+//! A pass is what every inference step repeats: the UNet layout of the noisy target and the IMU
+//! spectrum ([`to_unet_input`]), the UNet forward at t = 999 with a (B, 78, D) context, and the
+//! layout back to the x0 spectrum ([`from_unet_output`]), on burn's Flex CPU backend without
+//! autodiff, with the result read back to host memory (which ends the timed section). Not
+//! included: the STFT and iSTFT (two small matmuls), the VAE encoder (once per window, not per
+//! step), the text encoder (once per distinct prompt) and the solver's update (a few additions).
+
+use std::time::{Duration, Instant};
+
+use burn::prelude::*;
+use pdnav_core::{Error, Result};
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use serde::Serialize;
+
+use super::config::{PdConfig, REGRESSION_TIMESTEP};
+use super::noise::standard_normal;
+use crate::spectra::{
+    from_unet_output, to_unet_input, StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS,
+};
+use crate::text::CONTEXT_LENGTH;
+
+/// The timed iterations of one (configuration, batch) case.
+#[derive(Clone, Debug, Serialize)]
+pub struct PassTimings {
+    pub config: String,
+    pub batch: usize,
+    pub warmup: usize,
+    /// Milliseconds per window (iteration time / batch) of each timed iteration.
+    pub per_window_ms: Vec<f64>,
+}
+
+impl PassTimings {
+    /// Median of the timed iterations, in milliseconds per window.
+    pub fn median_ms(&self) -> f64 {
+        let mut v = self.per_window_ms.clone();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        }
+    }
+
+    pub fn min_ms(&self) -> f64 {
+        self.per_window_ms
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    pub fn max_ms(&self) -> f64 {
+        self.per_window_ms
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Times `iterations` denoising passes of `cfg`'s UNet at `batch` windows after `warmup`
+/// untimed ones (the first pass also initialises the lazily created weights, so use ≥ 1).
+pub fn time_denoising_pass(
+    cfg: &PdConfig,
+    batch: usize,
+    warmup: usize,
+    iterations: usize,
+) -> Result<PassTimings> {
+    if batch == 0 || iterations == 0 {
+        return Err(Error::invalid(format!(
+            "bench: batch and iterations must be positive, got {batch} and {iterations}"
+        )));
+    }
+    cfg.validate()?;
+    let device = Device::flex();
+    let unet = cfg.unet.init(&device)?.valid();
+    let mut rng = StdRng::seed_from_u64(0);
+    let stft = StftConfig::paper();
+    let spectrum = [
+        batch,
+        SPECTRUM_CHANNELS,
+        stft.bins(),
+        stft.frames(),
+        COMPLEX_PARTS,
+    ];
+    let noisy: Tensor<5> = standard_normal(&mut rng, spectrum, &device);
+    let imu: Tensor<5> = standard_normal(&mut rng, spectrum, &device);
+    let context: Tensor<3> = standard_normal(
+        &mut rng,
+        [batch, 1 + CONTEXT_LENGTH, cfg.unet.cross_attention_dim],
+        &device,
+    );
+    let t = Tensor::<1>::from_floats([REGRESSION_TIMESTEP as f32], &device);
+    let pass = || -> Result<Duration> {
+        let start = Instant::now();
+        let input = to_unet_input(noisy.clone(), imu.clone())?;
+        let out = from_unet_output(unet.try_forward(input, t.clone(), context.clone())?)?;
+        out.into_data();
+        Ok(start.elapsed())
+    };
+    for _ in 0..warmup {
+        pass()?;
+    }
+    let per_window_ms = (0..iterations)
+        .map(|_| pass().map(|d| d.as_secs_f64() * 1e3 / batch as f64))
+        .collect::<Result<Vec<f64>>>()?;
+    Ok(PassTimings {
+        config: cfg.name.clone(),
+        batch,
+        warmup,
+        per_window_ms,
+    })
+}

@@ -1,0 +1,131 @@
+//! `pdnav eval --model DIR [--model DIR2] --data PATH...`: the paper's tables for any data:
+//! per data set, position and orientation ATE/RTE/TLR/MCS as mean ± std over sequences, the 2D
+//! table, the steps sweep, the known versus unknown prompt ablation and the computation table,
+//! written as one HTML report plus Markdown and JSON.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use pdnav_core::geometry::align::Alignment;
+use pdnav_core::metrics::ProtocolName;
+use pdnav_data::OrientationSource;
+use pdnav_train::evaluation::{load_eval_data, run_eval, EvalModel, EvalOptions, PAPER_SWEEP};
+use pdnav_train::sources::RunSplit;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// A model folder or training run folder; repeat to compare models (e.g. PD and its
+    /// regression ablation). The first diffusion model gets the sweep and the ablation.
+    #[arg(long, required = true)]
+    pub model: Vec<PathBuf>,
+    /// Labels of the models in the tables, in --model order (default: their preset names).
+    #[arg(long)]
+    pub label: Vec<String>,
+    /// Test data: run configurations (.toml: the split of each source) or recordings.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Which split of a configuration's sources.
+    #[arg(long, default_value = "test", value_parser = PossibleValuesParser::new(["train", "val", "test"]))]
+    pub split: String,
+    /// Metric protocol: euclidean (evo), ronin, pd-code (the authors' code, to compare with the
+    /// paper's numbers) or paper (its printed equations).
+    #[arg(long, default_value = "euclidean", value_parser = protocol_parser())]
+    pub protocol: ProtocolName,
+    /// Alignment of the estimate before the metrics (the paper: none).
+    #[arg(long, default_value = "none", value_parser = alignment_parser())]
+    pub align: Alignment,
+    /// Headline DPM-Solver++ steps (default: each model's, 1).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Steps of the sweep, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = PAPER_SWEEP)]
+    pub sweep: Vec<usize>,
+    /// Skip the steps sweep.
+    #[arg(long)]
+    pub no_sweep: bool,
+    /// Skip the known/unknown prompt ablation.
+    #[arg(long)]
+    pub no_ablation: bool,
+    /// Skip the latency measurement.
+    #[arg(long)]
+    pub no_computation: bool,
+    /// Run the sweep and the ablation on at most this many sequences.
+    #[arg(long)]
+    pub extra_max_sequences: Option<usize>,
+    /// Orientation source for recordings given directly (default: the dataset's).
+    #[arg(long, value_parser = super::infer::orientation_parser())]
+    pub orientation: Option<OrientationSource>,
+    #[arg(long, default_value_t = pdnav_train::inference::DEFAULT_SEED)]
+    pub seed: u64,
+    /// Report folder.
+    #[arg(long, default_value = "report")]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn protocol_parser() -> impl TypedValueParser<Value = ProtocolName> {
+    PossibleValuesParser::new(ProtocolName::ALL.map(ProtocolName::name))
+        .try_map(|s| s.parse::<ProtocolName>())
+}
+
+fn alignment_parser() -> impl TypedValueParser<Value = Alignment> {
+    PossibleValuesParser::new(Alignment::ALL.map(Alignment::name))
+        .try_map(|s| s.parse::<Alignment>())
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if !args.label.is_empty() && args.label.len() != args.model.len() {
+        anyhow::bail!(
+            "{} --label for {} --model: give one label per model or none",
+            args.label.len(),
+            args.model.len()
+        );
+    }
+    let split = match args.split.as_str() {
+        "train" => RunSplit::Train,
+        "val" => RunSplit::Val,
+        _ => RunSplit::Test,
+    };
+    let data = load_eval_data(&args.data, split, args.orientation).context("loading test data")?;
+    let models: Vec<EvalModel> = args
+        .model
+        .iter()
+        .enumerate()
+        .map(|(i, path)| EvalModel {
+            label: args.label.get(i).cloned().unwrap_or_default(),
+            path: path.clone(),
+        })
+        .collect();
+    let options = EvalOptions {
+        protocol: args.protocol,
+        alignment: args.align,
+        steps: args.steps,
+        sweep: if args.no_sweep { Vec::new() } else { args.sweep },
+        extra_max_sequences: args.extra_max_sequences,
+        prompt_ablation: !args.no_ablation,
+        computation: !args.no_computation,
+        seed: args.seed,
+        progress: !args.quiet,
+        ..EvalOptions::default()
+    };
+    let (report, files) = run_eval(&models, &data, &options, &args.out).context("evaluating")?;
+    for run in &report.runs {
+        let p = &run.total.summary_3d.position;
+        println!(
+            "{}: position ATE {:.3} ± {:.3} m, RTE {:.3} ± {:.3} m over {} sequences ({} protocol)",
+            run.label,
+            p.ate.mean,
+            p.ate.std,
+            p.rte.mean,
+            p.rte.std,
+            run.sequences.len(),
+            report.protocol
+        );
+    }
+    println!("report: {}", files.html.display());
+    println!("tables: {} and {}", files.markdown.display(), files.json.display());
+    Ok(())
+}
