@@ -134,6 +134,17 @@ fn simulated_data_passes_the_loader_consistency_checks() {
             rec.metadata.person.as_deref(),
             Some(spec.person.name.as_str())
         );
+        // The loader keeps the mount word only: "handheld fast" reads as handheld.
+        let placement = match spec.placement {
+            Placement::HandheldFast => "handheld",
+            other => other.name(),
+        };
+        assert_eq!(
+            rec.metadata.placement.as_deref(),
+            Some(placement),
+            "{}",
+            spec.name
+        );
 
         let f = rec.mean_world_specific_force();
         for axis in 0..3 {

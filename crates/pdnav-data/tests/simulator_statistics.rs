@@ -7,8 +7,8 @@ use std::f64::consts::TAU;
 use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::trajectory::yaw;
 use pdnav_data::simulator::{
-    simulate_sequence, Person, Placement, Scenario, Segment, SequenceSpec, SimulatedSequence,
-    DEVICE_MODELS, GRAVITY_M_S2, SIMULATION_RATE_HZ,
+    simulate_sequence, DeviceModel, Person, Placement, Scenario, Segment, SequenceSpec,
+    SimulatedSequence, DEVICE_MODELS, GRAVITY_M_S2, SIMULATION_RATE_HZ,
 };
 use rand::SeedableRng;
 
@@ -23,14 +23,19 @@ fn person() -> Person {
     Person::random("sim01".into(), &mut rng(11))
 }
 
-fn spec(placement: Placement, scenario: Scenario, person: Person, model: usize) -> SequenceSpec {
+fn spec(
+    placement: Placement,
+    scenario: Scenario,
+    person: Person,
+    model: &DeviceModel,
+) -> SequenceSpec {
     SequenceSpec {
         name: format!("sim01_{}1", placement.ridi_name()),
         seed: 1234,
         samples: (scenario.duration_s * SIMULATION_RATE_HZ) as usize,
         person,
         placement,
-        imu: DEVICE_MODELS[model].draw(&mut rng(99)),
+        imu: model.draw(&mut rng(99)),
         scenario,
         magnetic_field_ut: [20.0, 5.0, -40.0],
         rv_heading_offset_rad: 1.1,
@@ -82,7 +87,8 @@ fn step_frequency_and_speed_are_the_configured_ones() {
             vec![],
         )
         .unwrap();
-        let seq = simulate_sequence(&spec(placement, scenario, p.clone(), 0)).unwrap();
+        let seq =
+            simulate_sequence(&spec(placement, scenario, p.clone(), &DEVICE_MODELS[0])).unwrap();
         // Away from the start and stop transitions.
         let r = span(STILL_S + 5.0, STILL_S + WALK_S - 5.0);
         let vertical: Vec<f64> = r
@@ -117,7 +123,11 @@ fn difference_noise(x: &[Vector3<f64>]) -> f64 {
     (ss / (3.0 * (x.len() - 1) as f64) / 2.0).sqrt()
 }
 
-fn still(seconds: f64, model: usize, placement: Placement) -> (SequenceSpec, SimulatedSequence) {
+fn still(
+    seconds: f64,
+    model: &DeviceModel,
+    placement: Placement,
+) -> (SequenceSpec, SimulatedSequence) {
     let p = person();
     let scenario = Scenario::new(0.0, 0.0, vec![Segment::stand(&p, seconds)], vec![]).unwrap();
     let spec = spec(placement, scenario, p, model);
@@ -127,7 +137,7 @@ fn still(seconds: f64, model: usize, placement: Placement) -> (SequenceSpec, Sim
 
 #[test]
 fn noise_levels_at_rest_match_the_device_densities() {
-    for model in 0..DEVICE_MODELS.len() {
+    for model in &DEVICE_MODELS {
         let (spec, seq) = still(40.0, model, Placement::Body);
         for (what, x, errors) in [
             ("gyro", &seq.gyro, &spec.imu.gyro),
@@ -140,30 +150,34 @@ fn noise_levels_at_rest_match_the_device_densities() {
             assert!(
                 (got / want - 1.0).abs() < 0.03,
                 "{} {what}: {got} vs {want}",
-                DEVICE_MODELS[model].name
+                model.name
             );
         }
-        // The mean error at rest is the constant bias, give or take the slow bias terms.
+        // The mean error at rest, beyond the scale and misalignment of the true values, is the
+        // constant bias, give or take the slow bias terms and the noise.
         for (what, x, ideal, errors) in [
             ("gyro", &seq.gyro, &seq.ideal_gyro, &spec.imu.gyro),
             ("acce", &seq.acce, &seq.ideal_acce, &spec.imu.accel),
         ] {
             let n = x.len() as f64;
-            let mean: Vector3<f64> = x
+            let axes = errors.axis_matrix();
+            let mean = x
                 .iter()
                 .zip(ideal.iter())
-                .map(|(m, i)| m - i)
+                .map(|(m, i)| m - axes * i)
                 .sum::<Vector3<f64>>()
                 / n;
-            let slack = 4.0 * (errors.bias_instability + errors.bias_random_walk * 40f64.sqrt())
-                + 4.0 * errors.noise_density * SIMULATION_RATE_HZ.sqrt() / n.sqrt()
-                // Scale errors of the 9.81 m/s² gravity.
-                + 0.05 * errors.scale_error.iter().fold(0.0f64, |a, s| a.max(s.abs())) * GRAVITY_M_S2 * 20.0;
+            let seconds = n / SIMULATION_RATE_HZ;
+            let slack = 4.0
+                * (errors.bias_instability
+                    + errors.bias_random_walk * seconds.sqrt()
+                    + errors.white_noise_sd(SIMULATION_RATE_HZ) / n.sqrt());
             for axis in 0..3 {
                 let off = (mean[axis] - errors.constant_bias[axis]).abs();
                 assert!(
                     off < slack,
-                    "{what}[{axis}]: mean error {} vs bias {}",
+                    "{} {what}[{axis}]: mean error {} vs bias {} (slack {slack})",
+                    model.name,
                     mean[axis],
                     errors.constant_bias[axis]
                 );
@@ -188,7 +202,7 @@ fn device_orientation_keeps_the_tilt_and_drifts_in_heading() {
         })
         .collect();
     let scenario = Scenario::new(0.0, 0.05, segments, turns).unwrap();
-    let spec = spec(Placement::Handheld, scenario, p, 2);
+    let spec = spec(Placement::Handheld, scenario, p, &DEVICE_MODELS[2]);
     let seq = simulate_sequence(&spec).unwrap();
     // The game rotation vector's world differs from the truth's by the configured heading.
     let offset = seq.rv[0] * seq.orientation[0].inverse();

@@ -219,3 +219,37 @@ fn mismatched_and_damaged_weights_name_the_tensor() {
         "{err}"
     );
 }
+
+#[test]
+fn a_frozen_clip_tower_is_read_from_its_own_file_not_copied() {
+    // The random-weight CLIP-layout parity checkpoint (width 8) of tests/fixtures/clip.
+    let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/clip/tiny_clip_text.safetensors");
+    let mut config = PdConfig::tiny();
+    config.text = pdnav_model::text::TextEncoderConfig::Clip {
+        weights: clip,
+        config: pdnav_model::text::ClipTextConfig::tiny(),
+    };
+    config.unet.cross_attention_dim = 8;
+    config.vae.latent = 8;
+    let model = PedestrianDiffusion::new(&config, &Device::flex()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    save_pd(dir.path(), &model, &config).unwrap();
+    let bytes = fs::read(dir.path().join(WEIGHTS_FILE)).unwrap();
+    let names = safetensors::SafeTensors::deserialize(&bytes)
+        .unwrap()
+        .names()
+        .len();
+    assert_eq!(
+        names,
+        param_ids(&model).len() - param_ids(&model.text).len()
+    );
+    assert!(param_ids(&model.text).len() > 10);
+
+    let (_, loaded) = load_pd(dir.path(), &Device::flex()).unwrap();
+    let (imu, _) = windows(1, 4, &Device::flex());
+    let p = prompts(1);
+    let a = model.predict(imu.clone(), &p, 1, 0).unwrap();
+    let b = loaded.predict(imu, &p, 1, 0).unwrap();
+    assert_eq!(max_abs_diff(a, b), 0.0);
+}

@@ -74,7 +74,10 @@ impl TrainState {
     pub fn read(path: &Path) -> Result<TrainState> {
         let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
         let state: TrainState = serde_json::from_str(&text).map_err(|e| {
-            Error::checkpoint(path, format!("state.json does not parse (line {}): {e}", e.line()))
+            Error::checkpoint(
+                path,
+                format!("state.json does not parse (line {}): {e}", e.line()),
+            )
         })?;
         if state.format != STATE_FORMAT {
             return Err(Error::checkpoint(

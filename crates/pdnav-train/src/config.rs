@@ -403,15 +403,19 @@ impl TrainConfig {
         if self.batch == 0 || self.validate_every == 0 || self.checkpoint_every == 0 {
             return bad("batch, validate_every and checkpoint_every must be at least 1".into());
         }
-        if !(self.lr.is_finite() && self.lr > 0.0) || !(self.min_lr >= 0.0 && self.min_lr <= self.lr)
-        {
+        let rates_valid =
+            self.lr.is_finite() && self.lr > 0.0 && (0.0..=self.lr).contains(&self.min_lr);
+        if !rates_valid {
             return bad(format!(
                 "need lr > 0 and 0 <= min_lr <= lr, got lr {} and min_lr {}",
                 self.lr, self.min_lr
             ));
         }
         if !(0.0..1.0).contains(&self.warmup) {
-            return bad(format!("warmup is a fraction in [0, 1), got {}", self.warmup));
+            return bad(format!(
+                "warmup is a fraction in [0, 1), got {}",
+                self.warmup
+            ));
         }
         if !(self.weight_decay >= 0.0 && self.clip >= 0.0) {
             return bad("weight_decay and clip must be >= 0".into());
@@ -461,11 +465,13 @@ fn default_plateau_patience() -> usize {
 
 impl Stage2Config {
     fn validate(&self) -> Result<()> {
-        if self.steps == 0
-            || !(self.lr.is_finite() && self.lr > 0.0)
-            || !(self.factor > 0.0 && self.factor < 1.0)
-            || !(self.min_lr >= 0.0)
-        {
+        let valid = self.steps > 0
+            && self.lr.is_finite()
+            && self.lr > 0.0
+            && self.factor > 0.0
+            && self.factor < 1.0
+            && self.min_lr >= 0.0;
+        if !valid {
             return Err(Error::invalid(format!(
                 "need steps >= 1, lr > 0, 0 < factor < 1 and min_lr >= 0, got {self:?}"
             )));
@@ -516,14 +522,21 @@ steps = 10
     #[test]
     fn inconsistent_values_are_refused() {
         let both = MINIMAL.replace("steps = 10", "steps = 10\nepochs = 2");
-        let e = RunConfig::parse(&both, Path::new("r.toml")).unwrap_err().to_string();
+        let e = RunConfig::parse(&both, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("not both"), "{e}");
         let oxiod = r#"
 [data]
 sources = [{ kind = "oxiod", root = "ox" }]
 "#;
-        let e = RunConfig::parse(oxiod, Path::new("r.toml")).unwrap_err().to_string();
-        assert!(e.contains("no split lists") && e.contains("sources[0]"), "{e}");
+        let e = RunConfig::parse(oxiod, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("no split lists") && e.contains("sources[0]"),
+            "{e}"
+        );
         let warm = MINIMAL.replace("steps = 10", "steps = 10\nwarmup = 1.5");
         assert!(RunConfig::parse(&warm, Path::new("r.toml")).is_err());
     }
@@ -539,10 +552,9 @@ sources = [{ kind = "oxiod", root = "ox" }]
         )
         .unwrap();
         assert_eq!(back, c);
-        let json: RunConfig = serde_json::from_str(
-            &std::fs::read_to_string(d.path().join("config.json")).unwrap(),
-        )
-        .unwrap();
+        let json: RunConfig =
+            serde_json::from_str(&std::fs::read_to_string(d.path().join("config.json")).unwrap())
+                .unwrap();
         assert_eq!(json, c);
     }
 }

@@ -100,7 +100,10 @@ pub fn run_demo(options: &DemoOptions) -> Result<DemoReport> {
     let plan_path = options.out.join("demo.json");
     let plan = match read_plan(&plan_path)? {
         Some(plan) => {
-            say(options, &format!("resuming the demo planned in {}", plan_path.display()));
+            say(
+                options,
+                &format!("resuming the demo planned in {}", plan_path.display()),
+            );
             plan
         }
         None => {
@@ -130,19 +133,27 @@ pub fn run_demo(options: &DemoOptions) -> Result<DemoReport> {
     let pd_dir = options.out.join("pd");
     let regression_dir = options.out.join("regression");
     let pd = run_config(&plan, &options.out, ObjectiveChoice::Diffusion, None);
-    stage(options, "VAE pre-training", &pd_dir.join(VAE_RUN_DIR), |o| {
-        train_vae(&pd, &pd_dir, o).map(|_| ())
+    stage(
+        options,
+        "VAE pre-training",
+        &pd_dir.join(VAE_RUN_DIR),
+        |o| train_vae(&pd, &pd_dir, o).map(|_| ()),
+    )?;
+    stage(options, "PD training", &pd_dir, |o| {
+        train_pd(&pd, &pd_dir, o).map(|_| ())
     })?;
-    stage(options, "PD training", &pd_dir, |o| train_pd(&pd, &pd_dir, o).map(|_| ()))?;
     let regression = run_config(
         &plan,
         &options.out,
         ObjectiveChoice::Regression,
         Some(pd_dir.join(VAE_RUN_DIR)),
     );
-    stage(options, "regression ablation training", &regression_dir, |o| {
-        train_pd(&regression, &regression_dir, o).map(|_| ())
-    })?;
+    stage(
+        options,
+        "regression ablation training",
+        &regression_dir,
+        |o| train_pd(&regression, &regression_dir, o).map(|_| ()),
+    )?;
 
     say(options, "evaluating both models on the test split");
     let config_path = options.out.join("data.toml");
@@ -198,7 +209,10 @@ fn stage(
         None => None,
     };
     if state.as_ref().is_some_and(|s| s.finished) {
-        say(options, &format!("{name}: already done in {}", dir.display()));
+        say(
+            options,
+            &format!("{name}: already done in {}", dir.display()),
+        );
         return Ok(());
     }
     say(options, &format!("{name} -> {}", dir.display()));
@@ -233,6 +247,10 @@ fn make_plan(options: &DemoOptions) -> Result<DemoPlan> {
         let shared = PathBuf::from(SHARED_OXIOD);
         (!options.quick && shared.is_dir()).then_some(shared)
     });
+    let oxiod = match oxiod {
+        Some(p) => Some(std::path::absolute(&p).map_err(Error::io(&p))?),
+        None => None,
+    };
     let mut plan = DemoPlan {
         preset: if options.quick { "tiny" } else { "small" }.into(),
         oxiod,
@@ -250,11 +268,15 @@ fn make_plan(options: &DemoOptions) -> Result<DemoPlan> {
         return Ok(plan);
     }
     let config = run_config(&plan, &options.out, ObjectiveChoice::Diffusion, None);
-    say(options, "preparing the data and measuring this machine's training speed");
+    say(
+        options,
+        "preparing the data and measuring this machine's training speed",
+    );
     let s = seconds_per_step(&config, plan.batch)?;
     let training_s = options.budget_minutes * 60.0 * TRAINING_SHARE;
     // Validation costs about one training step's worth per 3 validation windows.
-    let validation_s = VALIDATIONS as f64 * config.data.max_val_windows as f64 / plan.batch as f64 * s / 3.0;
+    let validation_s =
+        VALIDATIONS as f64 * config.data.max_val_windows as f64 / plan.batch as f64 * s / 3.0;
     plan.model_steps = (((training_s * MODEL_SHARE) - validation_s) / s).max(10.0) as usize;
     plan.vae_steps = ((training_s * VAE_SHARE) / (s * VAE_STEP_COST)).max(10.0) as usize;
     plan.seconds_per_step = s;

@@ -65,7 +65,12 @@ mod tests {
         let shifted = model.clone().map(&mut Shift);
         let blended = update(average, &shifted, 0.75);
         let w0: Vec<f32> = model.weight.val().into_data().try_to_vec::<f32>().unwrap();
-        let w1: Vec<f32> = blended.weight.val().into_data().try_to_vec::<f32>().unwrap();
+        let w1: Vec<f32> = blended
+            .weight
+            .val()
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
         for (a, b) in w0.iter().zip(&w1) {
             // 0.75·w + 0.25·(w + 4) = w + 1
             assert!((b - a - 1.0).abs() < 1e-6, "{a} {b}");

@@ -29,11 +29,11 @@ use pdnav_data::{OrientationSource, RECORDING_RATE_HZ};
 use pdnav_model::pedestrian_diffusion::Objective;
 
 use crate::config::RunConfig;
-use crate::inference::{integrate, DensePrediction, InferOptions, PromptChoice, Predictor};
+use crate::inference::{integrate, DensePrediction, InferOptions, Predictor, PromptChoice};
 use crate::report::{
-    write_report, Aggregation, ComputationRow, Embedding, EvalReport, Latency, ModelInfo,
-    ModelRun, ParameterCount, PoseMetrics, Prompt, PromptAblation, ReportFiles, SequenceResult,
-    StepsSweep, TrajectoryOverlay, TsneConfig,
+    write_report, Aggregation, ComputationRow, Embedding, EvalReport, Latency, ModelInfo, ModelRun,
+    ParameterCount, PoseMetrics, Prompt, PromptAblation, ReportFiles, SequenceResult, StepsSweep,
+    TrajectoryOverlay, TsneConfig,
 };
 use crate::sources::{load_split, RunSplit, SourcedRecording};
 use crate::{Error, Result};
@@ -169,7 +169,10 @@ pub fn evaluate_models(
             path: m.path.clone(),
         })
         .collect();
-    let extra = &data[..options.extra_max_sequences.unwrap_or(data.len()).min(data.len())];
+    let extra = &data[..options
+        .extra_max_sequences
+        .unwrap_or(data.len())
+        .min(data.len())];
     let sweep_model = predictors
         .iter()
         .position(|p| p.config.objective != Objective::Regression);
@@ -255,8 +258,20 @@ pub fn evaluate_models(
                 &format!("{} unknown prompt", model.label),
             )?;
             prompt_ablation = Some(PromptAblation::new(
-                ModelRun::new(&model.label, Some(steps), Prompt::Known, extra_known, &aggregation)?,
-                ModelRun::new(&model.label, Some(steps), Prompt::Unknown, unknown, &aggregation)?,
+                ModelRun::new(
+                    &model.label,
+                    Some(steps),
+                    Prompt::Known,
+                    extra_known,
+                    &aggregation,
+                )?,
+                ModelRun::new(
+                    &model.label,
+                    Some(steps),
+                    Prompt::Unknown,
+                    unknown,
+                    &aggregation,
+                )?,
             )?);
         }
     }
@@ -290,9 +305,7 @@ pub fn evaluate_models(
          velocities are the network's dense outputs, windows stitched in order."
             .to_string(),
     ];
-    if options.sweep.len() + usize::from(options.prompt_ablation) > 0
-        && extra.len() < data.len()
-    {
+    if options.sweep.len() + usize::from(options.prompt_ablation) > 0 && extra.len() < data.len() {
         notes.push(format!(
             "The steps sweep and the prompt ablation use the first {} of the {} sequences.",
             extra.len(),
@@ -315,7 +328,10 @@ pub fn evaluate_models(
                 ("checkpoint", first.dir.display().to_string()),
                 ("preset", first.config.name.clone()),
                 ("default steps", first.config.default_steps.to_string()),
-                ("window", format!("{WINDOW_LENGTH} samples, test stride {TEST_STRIDE}")),
+                (
+                    "window",
+                    format!("{WINDOW_LENGTH} samples, test stride {TEST_STRIDE}"),
+                ),
                 ("protocol", options.protocol.name().to_string()),
                 ("alignment", options.alignment.name().to_string()),
                 ("seed", options.seed.to_string()),
@@ -324,10 +340,22 @@ pub fn evaluate_models(
             .map(|(k, v)| (k.to_string(), v))
             .collect(),
             parameters: vec![
-                ParameterCount { part: "UNet".into(), count: counts.unet as u64 },
-                ParameterCount { part: "VAE encoder".into(), count: counts.vae_encoder as u64 },
-                ParameterCount { part: "text encoder".into(), count: counts.text_encoder as u64 },
-                ParameterCount { part: "loss weights".into(), count: counts.loss_weights as u64 },
+                ParameterCount {
+                    part: "UNet".into(),
+                    count: counts.unet as u64,
+                },
+                ParameterCount {
+                    part: "VAE encoder".into(),
+                    count: counts.vae_encoder as u64,
+                },
+                ParameterCount {
+                    part: "text encoder".into(),
+                    count: counts.text_encoder as u64,
+                },
+                ParameterCount {
+                    part: "loss weights".into(),
+                    count: counts.loss_weights as u64,
+                },
             ],
             flops_per_window: Some(first.config.window_flops().total as f64),
         },
@@ -380,9 +408,11 @@ impl Scorer {
         r: &SourcedRecording,
         pred: &DensePrediction,
     ) -> Result<(Trajectory, Trajectory)> {
-        let gt_data = r.recording.ground_truth.as_ref().ok_or_else(|| {
-            Error::invalid(format!("{}: no ground truth", r.path.display()))
-        })?;
+        let gt_data = r
+            .recording
+            .ground_truth
+            .as_ref()
+            .ok_or_else(|| Error::invalid(format!("{}: no ground truth", r.path.display())))?;
         if self.protocol.name != ProtocolName::PdCode {
             let gt = r
                 .recording
@@ -392,7 +422,12 @@ impl Scorer {
         }
         let dt = 1.0 / RECORDING_RATE_HZ;
         let pseudo = |w: &[nalgebra::Vector3<f64>]| {
-            integrate_angular_velocity(w, dt, UnitQuaternion::identity(), AngularVelocityFrame::Body)
+            integrate_angular_velocity(
+                w,
+                dt,
+                UnitQuaternion::identity(),
+                AngularVelocityFrame::Body,
+            )
         };
         let gt = Trajectory::new(
             pred.t.clone(),
@@ -401,7 +436,12 @@ impl Scorer {
         )?;
         let est = Trajectory::new(
             pred.t.clone(),
-            integrate_velocity(&pred.velocity, dt, gt_data.position[0], Integrator::Rectangle),
+            integrate_velocity(
+                &pred.velocity,
+                dt,
+                gt_data.position[0],
+                Integrator::Rectangle,
+            ),
             Some(pseudo(&pred.angular_velocity)),
         )?;
         Ok((gt, est))
@@ -422,9 +462,8 @@ impl Scorer {
             rpe_all_pairs: false,
         };
         let name = &r.recording.metadata.sequence;
-        let in_sequence = |e: pdnav_core::Error| {
-            Error::invalid(format!("{} ({}): {e}", name, r.path.display()))
-        };
+        let in_sequence =
+            |e: pdnav_core::Error| Error::invalid(format!("{} ({}): {e}", name, r.path.display()));
         let m3: SequenceMetrics = evaluate(&gt, &est, &config(Dims::Xyz)).map_err(in_sequence)?;
         let m2 = evaluate(&gt, &est, &config(Dims::Xy)).map_err(in_sequence)?;
         let overlay = if overlay {
@@ -505,8 +544,10 @@ fn computation_row(label: &str, p: &Predictor, options: &EvalOptions) -> Result<
         model: format!("{label} (T={steps})"),
         device: format!("CPU, {threads} threads (burn Flex, f32)"),
         params: p.model.parameter_counts().total as u64,
-        flops_per_window: Some((p.config.window_flops().unet * steps as u64
-            + p.config.window_flops().vae_encoder) as f64),
+        flops_per_window: Some(
+            (p.config.window_flops().unet * steps as u64 + p.config.window_flops().vae_encoder)
+                as f64,
+        ),
         frames_per_window: FRAMES_PER_WINDOW,
         latency,
         peak_memory_mb: peak_memory_mb(),
@@ -541,14 +582,22 @@ fn latent_embedding(
     if keep < 10 {
         return Ok(None);
     }
-    let chosen: Vec<&Window> = (0..keep).map(|k| &windows[k * windows.len() / keep]).collect();
+    let chosen: Vec<&Window> = (0..keep)
+        .map(|k| &windows[k * windows.len() / keep])
+        .collect();
     let device = Device::flex();
     let mut imu = Vec::with_capacity(keep * CHANNELS * WINDOW_LENGTH);
     for w in &chosen {
         imu.extend_from_slice(&w.x);
     }
-    let imu = Tensor::<3>::from_data(TensorData::new(imu, [keep, CHANNELS, WINDOW_LENGTH]), &device);
-    let (mu, _) = p.model.vae_encoder.forward(p.model.codec.imu_spectrum(imu)?)?;
+    let imu = Tensor::<3>::from_data(
+        TensorData::new(imu, [keep, CHANNELS, WINDOW_LENGTH]),
+        &device,
+    );
+    let (mu, _) = p
+        .model
+        .vae_encoder
+        .forward(p.model.codec.imu_spectrum(imu)?)?;
     let [_, latent] = mu.dims();
     let values: Vec<f32> = mu
         .into_data()
@@ -593,9 +642,9 @@ fn progress(show: bool, units: usize) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(units as u64);
-    if let Ok(style) =
-        ProgressStyle::with_template("eval [{elapsed_precise}] {wide_bar} {pos}/{len} {msg} ETA {eta}")
-    {
+    if let Ok(style) = ProgressStyle::with_template(
+        "eval [{elapsed_precise}] {wide_bar} {pos}/{len} {msg} ETA {eta}",
+    ) {
         bar.set_style(style);
     }
     bar

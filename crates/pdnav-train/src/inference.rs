@@ -138,7 +138,11 @@ impl Predictor {
     }
 
     /// Dense velocity and angular velocity for every sample of `recording`.
-    pub fn predict(&self, recording: &Recording, options: &InferOptions) -> Result<DensePrediction> {
+    pub fn predict(
+        &self,
+        recording: &Recording,
+        options: &InferOptions,
+    ) -> Result<DensePrediction> {
         let steps = options.steps.unwrap_or(self.config.default_steps);
         let config = WindowConfig::test();
         let windows = Window::from_recording(recording, 0, &config)?;
@@ -153,12 +157,15 @@ impl Predictor {
                     .unwrap_or_default();
                 if prompts.is_empty() {
                     // Without the training prompts, the literal "unknown" sentence stands in.
-                    self.model.text_context(std::slice::from_ref(&prompt), &self.device)?
+                    self.model
+                        .text_context(std::slice::from_ref(&prompt), &self.device)?
                 } else {
                     self.model.unknown_context(&prompts, &self.device)?
                 }
             }
-            _ => self.model.text_context(std::slice::from_ref(&prompt), &self.device)?,
+            _ => self
+                .model
+                .text_context(std::slice::from_ref(&prompt), &self.device)?,
         };
         let length = config.length;
         let mut values = Vec::with_capacity(windows.len() * CHANNELS * length);
@@ -209,7 +216,6 @@ impl Predictor {
 /// The trajectory of a prediction, started from the recording's first ground-truth pose (or
 /// the origin and the device orientation at sample 0).
 pub fn integrate(prediction: &DensePrediction, recording: &Recording) -> Result<Trajectory> {
-    let dt = 1.0 / RECORDING_RATE_HZ;
     let (p0, q0) = match &recording.ground_truth {
         Some(gt) => (gt.position[0], gt.orientation[0]),
         None => (
@@ -221,6 +227,16 @@ pub fn integrate(prediction: &DensePrediction, recording: &Recording) -> Result<
                 .unwrap_or_else(UnitQuaternion::identity),
         ),
     };
+    integrate_from(prediction, p0, q0)
+}
+
+/// Positions by the trapezoid rule from `p0`, orientations by the world-frame rule from `q0`.
+pub fn integrate_from(
+    prediction: &DensePrediction,
+    p0: Vector3<f64>,
+    q0: UnitQuaternion<f64>,
+) -> Result<Trajectory> {
+    let dt = 1.0 / RECORDING_RATE_HZ;
     let p = integrate_velocity(&prediction.velocity, dt, p0, Integrator::Trapezoid);
     let q = integrate_angular_velocity(
         &prediction.angular_velocity,
@@ -318,4 +334,44 @@ pub fn infer_file(
         started_from_ground_truth: recording.ground_truth.is_some(),
         seconds: started.elapsed().as_secs_f64(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integration_starts_at_the_given_pose_and_follows_closed_forms() {
+        let n = 201;
+        let pred = DensePrediction {
+            t: (0..n).map(|i| i as f64 * 0.01).collect(),
+            velocity: vec![Vector3::new(1.0, -2.0, 0.5); n],
+            angular_velocity: vec![Vector3::new(0.0, 0.0, 0.5); n],
+            prompt: String::new(),
+            steps: 1,
+            windows: 3,
+        };
+        let p0 = Vector3::new(3.0, 4.0, 5.0);
+        let q0 = UnitQuaternion::from_euler_angles(0.1, 0.0, 0.0);
+        let traj = integrate_from(&pred, p0, q0).unwrap();
+        // 2 s at constant velocity, then a yaw of 0.5 rad/s · 2 s = 1 rad applied in the world.
+        let end = p0 + Vector3::new(2.0, -4.0, 1.0);
+        assert!((traj.p[n - 1] - end).norm() < 1e-12);
+        let q_end = UnitQuaternion::from_euler_angles(0.0, 0.0, 1.0) * q0;
+        assert!(traj.q.as_ref().unwrap()[n - 1].angle_to(&q_end) < 1e-9);
+        assert_eq!(traj.p[0], p0);
+    }
+
+    #[test]
+    fn prompt_argument_unknown_is_the_unknown_condition() {
+        assert_eq!(PromptChoice::from_arg(None), PromptChoice::Recording);
+        assert_eq!(
+            PromptChoice::from_arg(Some(" Unknown ")),
+            PromptChoice::Unknown
+        );
+        assert_eq!(
+            PromptChoice::from_arg(Some("a walk")),
+            PromptChoice::Text("a walk".into())
+        );
+    }
 }

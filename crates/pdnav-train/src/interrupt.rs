@@ -19,7 +19,9 @@ pub fn install() -> bool {
                 eprintln!("\nsecond interrupt: exiting without saving");
                 std::process::exit(SECOND_INTERRUPT_EXIT);
             }
-            eprintln!("\ninterrupt: saving a checkpoint after this step (Ctrl-C again to exit now)");
+            eprintln!(
+                "\ninterrupt: saving a checkpoint after this step (Ctrl-C again to exit now)"
+            );
         })
         .is_ok()
     })

@@ -87,9 +87,8 @@ impl MetricsLog {
             .enumerate()
             .map(|(i, line)| {
                 let line = line.map_err(Error::io(&path))?;
-                serde_json::from_str(&line).map_err(|e| {
-                    Error::Data(pdnav_data::Error::parse(&path, i + 1, e.to_string()))
-                })
+                serde_json::from_str(&line)
+                    .map_err(|e| Error::Data(pdnav_data::Error::parse(&path, i + 1, e.to_string())))
             })
             .collect()
     }

@@ -21,8 +21,9 @@ pub fn resolve(model: &ModelConfig, standardization: Standardization) -> Result<
     }
     config.standardization = standardization;
     if !model.overrides.is_empty() {
-        let mut value = serde_json::to_value(&config)
-            .map_err(|e| Error::invalid(format!("cannot serialise model '{}': {e}", config.name)))?;
+        let mut value = serde_json::to_value(&config).map_err(|e| {
+            Error::invalid(format!("cannot serialise model '{}': {e}", config.name))
+        })?;
         let overrides = serde_json::to_value(&model.overrides)
             .map_err(|e| Error::invalid(format!("[model] overrides: {e}")))?;
         merge(&mut value, &overrides, "model.overrides")?;

@@ -192,12 +192,20 @@ impl WindowErrors {
     /// `pred` and `target` are `(B, 6, length)` row-major.
     fn add(&mut self, pred: &[f32], target: &[f32], length: usize) {
         let per_window = CHANNELS * length;
-        for (p, t) in pred.chunks_exact(per_window).zip(target.chunks_exact(per_window)) {
+        for (p, t) in pred
+            .chunks_exact(per_window)
+            .zip(target.chunks_exact(per_window))
+        {
             let channel = |x: &[f32], c: usize| x[c * length..(c + 1) * length].to_vec();
             let mut d = [0.0f64; 2];
             for (axis, slot) in d.iter_mut().enumerate() {
                 let (pc, tc) = (channel(p, axis), channel(t, axis));
-                *slot = pc.iter().zip(&tc).map(|(a, b)| f64::from(a - b)).sum::<f64>() * DT_S;
+                *slot = pc
+                    .iter()
+                    .zip(&tc)
+                    .map(|(a, b)| f64::from(a - b))
+                    .sum::<f64>()
+                    * DT_S;
             }
             self.displacement += d[0].hypot(d[1]);
             for c in 0..CHANNELS {
@@ -228,7 +236,10 @@ impl WindowErrors {
             parts: vec![
                 ("xy_displacement_error_m".into(), metric),
                 ("velocity_rmse_m_s".into(), (self.velocity_sq / n).sqrt()),
-                ("angular_velocity_rmse_rad_s".into(), (self.angular_sq / n).sqrt()),
+                (
+                    "angular_velocity_rmse_rad_s".into(),
+                    (self.angular_sq / n).sqrt(),
+                ),
             ],
         })
     }
@@ -254,6 +265,9 @@ mod tests {
         assert!((v.metric - 0.5).abs() < 1e-6, "{v:?}");
         let rmse = ((0.09f64 + 0.16 + 0.01) / 3.0).sqrt();
         assert!((v.parts[1].1 - rmse).abs() < 1e-6, "{v:?}");
-        assert!((v.parts[2].1 - (0.04f64 / 3.0).sqrt()).abs() < 1e-6, "{v:?}");
+        assert!(
+            (v.parts[2].1 - (0.04f64 / 3.0).sqrt()).abs() < 1e-6,
+            "{v:?}"
+        );
     }
 }

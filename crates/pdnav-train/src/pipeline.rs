@@ -52,13 +52,23 @@ pub fn prepare_data(config: &RunConfig, batch: usize, verbose: bool) -> Result<P
             }
         })?;
     }
-    if verbose && config.data.sources.iter().any(|s| s.kind == crate::config::SourceKind::Simulator) {
+    if verbose
+        && config
+            .data
+            .sources
+            .iter()
+            .any(|s| s.kind == crate::config::SourceKind::Simulator)
+    {
         eprintln!();
     }
     let load = |split: RunSplit| {
         load_split(&config.data.sources, split, &mut |done, total, path| {
             if verbose {
-                eprint!("\rloading {} {done}/{total}: {}   ", split.name(), path.display());
+                eprint!(
+                    "\rloading {} {done}/{total}: {}   ",
+                    split.name(),
+                    path.display()
+                );
                 if done == total {
                     eprintln!();
                 }
@@ -109,7 +119,11 @@ pub fn run_model(config: &RunConfig, data: &PreparedData) -> Result<PdConfig> {
 }
 
 /// Pre-trains the VAE of the run's model into `RUN/vae`.
-pub fn train_vae(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> Result<TrainReport> {
+pub fn train_vae(
+    config: &RunConfig,
+    run_dir: &Path,
+    options: &TrainOptions,
+) -> Result<TrainReport> {
     let dir = run_dir.join(VAE_RUN_DIR);
     start_run(config, &dir, options.resume)?;
     let data = prepare_data(config, config.vae.batch, options.progress)?;

@@ -8,7 +8,9 @@
 use std::sync::Arc;
 
 use burn::prelude::*;
-use pdnav_data::prompt::{Profile, PromptSampler, PromptTemplate, TrainingPrompts, VariantWeighting};
+use pdnav_data::prompt::{
+    Profile, PromptSampler, PromptTemplate, TrainingPrompts, VariantWeighting,
+};
 use pdnav_data::windows::{Tiling, Window, WindowConfig, YawAugmentation, CHANNELS, TEST_STRIDE};
 use pdnav_data::Metadata;
 use rand::rngs::StdRng;
@@ -38,7 +40,9 @@ impl SampleBatch {
         (make(&self.imu), make(&self.target))
     }
 
-    fn from_windows<'a>(windows: impl Iterator<Item = (&'a Window, String)>) -> Result<SampleBatch> {
+    fn from_windows<'a>(
+        windows: impl Iterator<Item = (&'a Window, String)>,
+    ) -> Result<SampleBatch> {
         let mut batch = SampleBatch {
             size: 0,
             length: 0,
@@ -153,8 +157,10 @@ impl TrainingSet {
         )));
         let chosen = &order[position * batch..((position + 1) * batch).min(order.len())];
         let mut yaw = YawAugmentation::new(derive_seed(seed, Stream::Yaw, step as u64));
-        let mut sampler =
-            PromptSampler::new(self.weighting, derive_seed(seed, Stream::Prompt, step as u64));
+        let mut sampler = PromptSampler::new(
+            self.weighting,
+            derive_seed(seed, Stream::Prompt, step as u64),
+        );
         let augmented: Vec<(Window, String)> = chosen
             .iter()
             .map(|&i| {

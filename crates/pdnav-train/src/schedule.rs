@@ -59,8 +59,10 @@ impl LrSchedule {
 
     /// The learning rate of optimiser step `step` (0-based).
     pub fn lr(&self, step: usize) -> f64 {
+        // Linear ramp that reaches the base rate at the first step after the warm-up, so even a
+        // one-step warm-up starts below it.
         if step < self.warmup_steps {
-            return self.base_lr * (step + 1) as f64 / self.warmup_steps as f64;
+            return self.base_lr * (step + 1) as f64 / (self.warmup_steps + 1) as f64;
         }
         if step < self.stage1_steps {
             let span = (self.stage1_steps - self.warmup_steps).max(1) as f64;
@@ -80,9 +82,7 @@ impl LrSchedule {
         if !self.in_stage2(step) {
             return false;
         }
-        self.stage2
-            .as_mut()
-            .is_some_and(|p| p.observe(metric))
+        self.stage2.as_mut().is_some_and(|p| p.observe(metric))
     }
 }
 
@@ -136,8 +136,8 @@ mod tests {
     fn warmup_then_cosine_over_the_real_length() {
         let s = LrSchedule::new(&config(None), 100);
         assert_eq!(s.warmup_steps, 10);
-        assert_relative_eq!(s.lr(0), 1e-4);
-        assert_relative_eq!(s.lr(9), 1e-3);
+        assert_relative_eq!(s.lr(0), 1e-3 / 11.0);
+        assert_relative_eq!(s.lr(9), 1e-3 * 10.0 / 11.0);
         assert_relative_eq!(s.lr(10), 1e-3);
         // Halfway through the cosine: the midpoint of base and min.
         assert_relative_eq!(s.lr(55), 1e-5 + (1e-3 - 1e-5) * 0.5, epsilon = 1e-12);

@@ -77,7 +77,9 @@ pub fn prepare(source: &SourceConfig, progress: &mut dyn FnMut(usize, usize)) ->
         return Ok(());
     }
     let config = simulation_config(source);
-    simulate_dataset(&config, &source.root, &mut |p| progress(p.index + 1, p.total))?;
+    simulate_dataset(&config, &source.root, &mut |p| {
+        progress(p.index + 1, p.total)
+    })?;
     Ok(())
 }
 
@@ -93,7 +95,8 @@ pub fn simulation_config(source: &SourceConfig) -> SimulationConfig {
     SimulationConfig {
         minutes,
         seed: source.seed.unwrap_or(0),
-        sequence_minutes: (minutes / MIN_SIMULATED_SEQUENCES).clamp(shortest, default.sequence_minutes),
+        sequence_minutes: (minutes / MIN_SIMULATED_SEQUENCES)
+            .clamp(shortest, default.sequence_minutes),
         ..default
     }
 }

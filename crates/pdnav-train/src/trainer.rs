@@ -229,17 +229,21 @@ pub fn train<T: Task>(
                 parts: v.parts.clone(),
                 elapsed_s: started.elapsed().as_secs_f64(),
             })?;
-            bar.println(format!(
-                "[{}] step {}/{total}: validation {:.5}{}",
-                task.kind(),
-                state.step,
-                v.metric,
-                if state.best.as_ref().is_none_or(|b| v.metric < b.metric) {
-                    " (best)"
-                } else {
-                    ""
-                }
-            ));
+            say(
+                &bar,
+                options,
+                format!(
+                    "[{}] step {}/{total}: validation {:.5}{}",
+                    task.kind(),
+                    state.step,
+                    v.metric,
+                    if state.best.as_ref().is_none_or(|b| v.metric < b.metric) {
+                        " (best)"
+                    } else {
+                        ""
+                    }
+                ),
+            );
             state.schedule.on_validation(state.step - 1, v.metric);
             if state.best.as_ref().is_none_or(|b| v.metric < b.metric) {
                 let best = BestRecord {
@@ -258,11 +262,15 @@ pub fn train<T: Task>(
                 if config.patience > 0 && state.since_best >= config.patience {
                     state.stopped_early = true;
                     state.finished = true;
-                    bar.println(format!(
-                        "[{}] early stop: {} validations without improvement",
-                        task.kind(),
-                        state.since_best
-                    ));
+                    say(
+                        &bar,
+                        options,
+                        format!(
+                            "[{}] early stop: {} validations without improvement",
+                            task.kind(),
+                            state.since_best
+                        ),
+                    );
                 }
             }
         }
@@ -271,18 +279,25 @@ pub fn train<T: Task>(
         }
         let stop_requested =
             interrupt::requested() || options.stop_after.is_some_and(|s| state.step >= s);
-        if validated || state.finished || stop_requested || state.step % config.checkpoint_every == 0
+        if validated
+            || state.finished
+            || stop_requested
+            || state.step % config.checkpoint_every == 0
         {
             save_last(task, &run, &model, average.as_ref(), &optim, &mut state)?;
         }
         if stop_requested && !state.finished {
             interrupted = true;
             interrupt::clear();
-            bar.println(format!(
-                "[{}] stopped at step {}; continue with --resume",
-                task.kind(),
-                state.step
-            ));
+            say(
+                &bar,
+                options,
+                format!(
+                    "[{}] stopped at step {}; continue with --resume",
+                    task.kind(),
+                    state.step
+                ),
+            );
             break;
         }
     }
@@ -320,11 +335,7 @@ fn resume<T: Task>(
     if state.task != task.kind() {
         return Err(Error::checkpoint(
             last,
-            format!(
-                "is a {} checkpoint, not a {} one",
-                state.task,
-                task.kind()
-            ),
+            format!("is a {} checkpoint, not a {} one", state.task, task.kind()),
         ));
     }
     if state.seed != config.seed || state.batch != config.batch {
@@ -357,7 +368,10 @@ fn resume<T: Task>(
     };
     let optimizer_path = last.join(OPTIMIZER_FILE);
     let record = burn::optim::OptimizerRecord::load(&optimizer_path).map_err(|e| {
-        Error::checkpoint(&optimizer_path, format!("optimizer state does not load: {e}"))
+        Error::checkpoint(
+            &optimizer_path,
+            format!("optimizer state does not load: {e}"),
+        )
     })?;
     task.restore(&state.task_state)?;
     Ok((model, state, average, record))
@@ -383,6 +397,13 @@ fn save_last<T: Task>(
             .map_err(|e| Error::checkpoint(&path, format!("cannot save the optimizer: {e}")))?;
         state.write(&dir.join(STATE_FILE))
     })
+}
+
+/// A line above the progress bar (also when the bar is hidden because stderr is no terminal).
+fn say(bar: &ProgressBar, options: &TrainOptions, line: String) {
+    if options.progress {
+        bar.suspend(|| eprintln!("{line}"));
+    }
 }
 
 fn progress_bar(show: bool, total: usize, done: usize, what: &str) -> ProgressBar {

@@ -116,7 +116,14 @@ impl Task for VaeTask {
     ) -> Result<StepLoss> {
         let codec = self.codec(device)?;
         let (imu, _) = batch.tensors(device);
-        let out = vae_loss(model, &codec, imu, &mut self.controller, ControllerStep::Update, LatentMode::Sample)?;
+        let out = vae_loss(
+            model,
+            &codec,
+            imu,
+            &mut self.controller,
+            ControllerStep::Update,
+            LatentMode::Sample,
+        )?;
         Ok(out)
     }
 
@@ -133,7 +140,14 @@ impl Task for VaeTask {
         let (mut sums, mut count) = (Vec::<(String, f64)>::new(), 0usize);
         for batch in batches {
             let (imu, _) = batch.tensors(device);
-            let out = vae_loss(model, &codec, imu, &mut controller, ControllerStep::Hold, LatentMode::Mean)?;
+            let out = vae_loss(
+                model,
+                &codec,
+                imu,
+                &mut controller,
+                ControllerStep::Hold,
+                LatentMode::Mean,
+            )?;
             for (i, (name, v)) in out.parts.into_iter().enumerate() {
                 match sums.get_mut(i) {
                     Some(s) => s.1 += v * batch.size as f64,
@@ -183,7 +197,9 @@ impl Task for VaeTask {
 
     fn restore(&mut self, state: &serde_json::Value) -> Result<()> {
         self.controller = serde_json::from_value(state.clone()).map_err(|e| {
-            Error::invalid(format!("checkpoint: the KL controller state does not parse: {e}"))
+            Error::invalid(format!(
+                "checkpoint: the KL controller state does not parse: {e}"
+            ))
         })?;
         Ok(())
     }
@@ -231,7 +247,10 @@ pub fn load_vae(dir: &Path, device: &Device) -> Result<(VaeModelConfig, VaeModel
     let path = dir.join(CONFIG_FILE);
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
     let config: VaeModelConfig = serde_json::from_str(&text).map_err(|e| {
-        Error::checkpoint(&path, format!("not a VAE configuration (line {}): {e}", e.line()))
+        Error::checkpoint(
+            &path,
+            format!("not a VAE configuration (line {}): {e}", e.line()),
+        )
     })?;
     if config.kind != VAE_KIND {
         return Err(Error::checkpoint(

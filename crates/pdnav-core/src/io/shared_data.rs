@@ -30,8 +30,8 @@ pub fn shared_data_dir() -> Option<PathBuf> {
 
 /// For tests: the shared data folder, or `None` after printing a visible skip message.
 pub fn shared_data_or_skip(test: &str) -> Option<PathBuf> {
-    let found = shared_data_dir_from(Path::new(env!("CARGO_MANIFEST_DIR")))
-        .or_else(shared_data_dir);
+    let found =
+        shared_data_dir_from(Path::new(env!("CARGO_MANIFEST_DIR"))).or_else(shared_data_dir);
     if found.is_none() {
         eprintln!(
             "SKIPPED {test}: real data not found (set {SHARED_DATA_ENV} or place shared/data beside the checkout)"

@@ -65,6 +65,16 @@ impl Default for SimulationConfig {
     }
 }
 
+impl std::fmt::Display for SimulationConfig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} minutes, seed {}, {} people, sequences of at most {} minutes",
+            self.minutes, self.seed, self.people, self.sequence_minutes
+        )
+    }
+}
+
 impl SimulationConfig {
     pub fn validate(&self) -> Result<()> {
         let shortest = super::path::MIN_SCENARIO_S / 60.0;
@@ -260,9 +270,12 @@ pub fn simulate_dataset(
             return Err(Error::file(
                 &manifest_path,
                 format!(
-                    "holds another simulation ({:?}, format {}); not mixing it with {:?} — choose \
-                     another output folder or delete this one",
-                    earlier.config, earlier.format_version, manifest.config
+                    "holds another simulation ({}, format {}); not mixing it with {} (format {}): \
+                     choose another output folder or delete this one",
+                    earlier.config,
+                    earlier.format_version,
+                    manifest.config,
+                    manifest.format_version
                 ),
             ));
         }

@@ -90,7 +90,7 @@ impl OrientationFilter {
             }
             rate += error * TILT_GAIN_PER_S;
         }
-        self.q = self.q * UnitQuaternion::from_scaled_axis(rate * dt_s);
+        self.q *= UnitQuaternion::from_scaled_axis(rate * dt_s);
         self.q.renormalize_fast();
     }
 }

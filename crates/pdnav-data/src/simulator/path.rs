@@ -34,6 +34,17 @@ const WANDER_TERMS: usize = 3;
 /// Turn rates of pedestrians (rad/s): about 60–120 °/s.
 const TURN_RATE_RAD_S: (f64, f64) = (1.05, 2.1);
 const MIN_TURN_S: f64 = 0.8;
+/// Random scenarios: the still start and end (s), the chances of taking stairs and of stopping
+/// at each new activity (walking otherwise), and the durations of walks and stops (s).
+const STILL_S: (f64, f64) = (4.0, 8.0);
+const STAIRS_CHANCE: f64 = 0.12;
+const STOP_CHANCE: f64 = 0.18;
+const WALK_S: (f64, f64) = (8.0, 40.0);
+const STOP_S: (f64, f64) = (2.0, 10.0);
+/// Time left that a block of stairs needs (two flights and a landing take under 28 s).
+const STAIRS_ROOM_S: f64 = 30.0;
+/// Range of the heading wander's RMS (degrees).
+const WANDER_DEG: (f64, f64) = (2.0, 6.0);
 
 /// What the walker does during a segment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -242,14 +253,17 @@ impl Scenario {
         duration_s: f64,
         rng: &mut R,
     ) -> Result<Scenario> {
-        if !(duration_s >= MIN_SCENARIO_S) {
+        if !duration_s.is_finite() || duration_s < MIN_SCENARIO_S {
             return Err(Error::invalid(format!(
                 "a scenario needs at least {MIN_SCENARIO_S} s, got {duration_s}"
             )));
         }
-        let end_still = rng.random_range(4.0..8.0);
+        let end_still = rng.random_range(STILL_S.0..STILL_S.1);
         let mut plan = Planner {
-            segments: vec![Segment::stand(person, rng.random_range(4.0..8.0))],
+            segments: vec![Segment::stand(
+                person,
+                rng.random_range(STILL_S.0..STILL_S.1),
+            )],
             turns: Vec::new(),
             t: 0.0,
         };
@@ -258,13 +272,19 @@ impl Scenario {
         while motion_end - plan.t >= 2.0 * TRANSITION_S {
             let left = motion_end - plan.t;
             let r: f64 = rng.random();
-            if style.stairs && r < 0.12 && left > 30.0 {
+            let standing = plan.segments.last().map(|s| s.activity) == Some(Activity::Stand);
+            if style.stairs && r < STAIRS_CHANCE && left > STAIRS_ROOM_S {
                 plan.stairs(person, rng);
-            } else if r < 0.3 && plan.segments.last().map(|s| s.activity) != Some(Activity::Stand) {
-                plan.stand(person, rng.random_range(2.0f64..10.0).min(left), rng);
+            } else if r < STAIRS_CHANCE + STOP_CHANCE && !standing {
+                plan.stand(person, rng.random_range(STOP_S.0..STOP_S.1).min(left), rng);
             } else {
                 let k = rng.random_range(style.speed_factors.0..=style.speed_factors.1);
-                plan.walk(person, k, rng.random_range(8.0f64..40.0).min(left), rng);
+                plan.walk(
+                    person,
+                    k,
+                    rng.random_range(WALK_S.0..WALK_S.1).min(left),
+                    rng,
+                );
             }
         }
         // The still end absorbs whatever is left.
@@ -277,16 +297,10 @@ impl Scenario {
         }
         Scenario::new(
             rng.random_range(-PI..PI),
-            rng.random_range(2.0f64..6.0).to_radians(),
+            rng.random_range(WANDER_DEG.0..WANDER_DEG.1).to_radians(),
             plan.segments,
             plan.turns,
         )
-    }
-
-    /// The segment at time `t` (the last one past the end).
-    pub fn segment_at(&self, t: f64) -> &Segment {
-        let i = self.segments.partition_point(|s| s.start_s <= t);
-        &self.segments[i.saturating_sub(1)]
     }
 }
 

@@ -126,7 +126,6 @@ pub fn simulate_sequence(spec: &SequenceSpec) -> Result<SimulatedSequence> {
     let mut path = PathSampler::new(&spec.scenario, dt, &mut rng);
     let gait = Gait::new(&spec.person);
     let motion = DeviceMotion::new(spec.placement, &spec.person, &mut rng);
-    debug_assert!(motion.max_frequency_hz() < MAX_MOTION_FREQUENCY_HZ);
     let mut gyro_sensor = SensorProcess::new(&spec.imu.gyro, SIMULATION_RATE_HZ, &mut rng);
     let mut accel_sensor = SensorProcess::new(&spec.imu.accel, SIMULATION_RATE_HZ, &mut rng);
     let mut magnet_sensor = SensorProcess::new(&spec.imu.magnet, SIMULATION_RATE_HZ, &mut rng);

@@ -110,8 +110,13 @@ pub fn load_pd(dir: &Path, device: &Device) -> Result<(PdConfig, PedestrianDiffu
             other => format!("{other} ({} errors in all)", result.errors.len()),
         });
     }
-    if !result.missing.is_empty() {
-        let names: Vec<&str> = result.missing.iter().map(|(p, _)| p.as_str()).collect();
+    let names: Vec<&str> = result
+        .missing
+        .iter()
+        .map(|(p, _)| p.as_str())
+        .filter(|p| !from_clip_file(p))
+        .collect();
+    if !names.is_empty() {
         return fail(format!(
             "{} tensor(s) of the configured model are missing: {}",
             names.len(),
@@ -132,7 +137,13 @@ pub fn load_pd(dir: &Path, device: &Device) -> Result<(PdConfig, PedestrianDiffu
 
 /// Tensors that go into `model.safetensors`: all but a frozen CLIP tower's.
 fn checkpointed() -> PathFilter {
-    PathFilter::new().with_predicate(|path, _| !path.starts_with("text.Clip."))
+    PathFilter::new().with_predicate(|path, _| !from_clip_file(path))
+}
+
+/// Whether a tensor belongs to a CLIP text tower, whose weights come from the file the
+/// configuration names.
+fn from_clip_file(path: &str) -> bool {
+    path.starts_with("text.Clip.")
 }
 
 fn read_existing(path: &Path) -> Result<String> {

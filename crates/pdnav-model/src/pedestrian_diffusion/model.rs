@@ -166,7 +166,12 @@ impl PedestrianDiffusion {
                 names.push(format!("log_var/{}/{term}", m.name()));
             }
         }
-        let log_vars = self.loss.log_vars.val().detach().reshape([names.len() / 2]);
+        let log_vars = self
+            .loss
+            .log_vars
+            .val()
+            .detach()
+            .reshape([Modality::ALL.len() * TERMS.len()]);
         values.push(log_vars);
         let numbers = Tensor::cat(values, 0)
             .into_data()

@@ -5,8 +5,8 @@ use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::encoder::TextEncoder;
-use pdnav_data::prompt::{Profile, PromptTemplate};
 use super::tokenizer::{ClipTokenizer, CONTEXT_LENGTH};
+use pdnav_data::prompt::{Profile, PromptTemplate};
 
 /// Prompts encoded per forward pass when averaging (bounds memory with CLIP ViT-B/32).
 const AVERAGE_CHUNK: usize = 32;

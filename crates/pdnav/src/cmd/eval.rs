@@ -103,7 +103,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         protocol: args.protocol,
         alignment: args.align,
         steps: args.steps,
-        sweep: if args.no_sweep { Vec::new() } else { args.sweep },
+        sweep: if args.no_sweep {
+            Vec::new()
+        } else {
+            args.sweep
+        },
         extra_max_sequences: args.extra_max_sequences,
         prompt_ablation: !args.no_ablation,
         computation: !args.no_computation,
@@ -126,6 +130,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     println!("report: {}", files.html.display());
-    println!("tables: {} and {}", files.markdown.display(), files.json.display());
+    println!(
+        "tables: {} and {}",
+        files.markdown.display(),
+        files.json.display()
+    );
     Ok(())
 }

@@ -50,7 +50,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         What::Pd(a) => (a, false),
     };
     let config = RunConfig::load(&run_args.config)?;
-    let run_dir = run_args.run.clone().unwrap_or_else(|| default_run_dir(&run_args.config));
+    let run_dir = run_args
+        .run
+        .clone()
+        .unwrap_or_else(|| default_run_dir(&run_args.config));
     let options = TrainOptions {
         resume: run_args.resume,
         progress: !run_args.quiet,
@@ -67,7 +70,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn default_run_dir(config: &Path) -> PathBuf {
-    let stem = config.file_stem().map(|s| s.to_os_string()).unwrap_or_else(|| "run".into());
+    let stem = config
+        .file_stem()
+        .map(|s| s.to_os_string())
+        .unwrap_or_else(|| "run".into());
     Path::new("runs").join(stem)
 }
 
