@@ -395,6 +395,20 @@ pub fn run_eval(
     Ok((report, files))
 }
 
+/// The metrics of one prediction of `recording` under `protocol` (as the report computes them).
+pub fn score_sequence(
+    recording: &SourcedRecording,
+    prediction: &DensePrediction,
+    protocol: ProtocolName,
+    alignment: Alignment,
+) -> Result<SequenceResult> {
+    Scorer {
+        protocol: Protocol::by_name(protocol),
+        alignment,
+    }
+    .score(recording, prediction, false)
+}
+
 /// How predictions become metrics.
 struct Scorer {
     protocol: Protocol,

@@ -213,12 +213,22 @@ fn pretrained_encoder(
     };
     let dir = crate::checkpoint::resolve_model_dir(&candidate)?;
     let (vae, encoder) = load_vae_encoder(&dir, &Device::flex())?;
-    if vae != model.vae {
+    if vae.vae != model.vae {
         return Err(Error::checkpoint(
             &dir,
             format!(
-                "this VAE ({vae:?}) does not fit model '{}' (its VAE is {:?})",
-                model.name, model.vae
+                "this VAE ({:?}) does not fit model '{}' (its VAE is {:?})",
+                vae.vae, model.name, model.vae
+            ),
+        ));
+    }
+    if vae.standardization != model.standardization {
+        return Err(Error::checkpoint(
+            &dir,
+            format!(
+                "this VAE was trained on spectra standardised by {:?}, the model uses {:?} \
+                 (`[data] standardization` changed?)",
+                vae.standardization, model.standardization
             ),
         ));
     }

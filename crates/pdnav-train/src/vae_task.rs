@@ -265,9 +265,10 @@ pub fn load_vae(dir: &Path, device: &Device) -> Result<(VaeModelConfig, VaeModel
     Ok((config, load_weights(model, &dir.join(MODEL_FILE))?))
 }
 
-/// The trained encoder of a VAE run folder or saved VAE, for PD.
-pub fn load_vae_encoder(path: &Path, device: &Device) -> Result<(VaeConfig, VaeEncoder)> {
+/// The trained encoder of a VAE run folder or saved VAE, for PD, with the configuration it
+/// was trained with.
+pub fn load_vae_encoder(path: &Path, device: &Device) -> Result<(VaeModelConfig, VaeEncoder)> {
     let dir = crate::checkpoint::resolve_model_dir(path)?;
     let (config, model) = load_vae(&dir, device)?;
-    Ok((config.vae, model.vae.encoder))
+    Ok((config, model.vae.encoder))
 }
