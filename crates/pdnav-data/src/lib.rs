@@ -17,7 +17,7 @@ pub mod windows;
 pub use error::{Error, Result};
 pub use loaders::{detect, load, Format, LoadOptions};
 pub use recording::{
-    Calibration, CalibrationFit, CalibrationMethod, GroundTruth, Metadata, OrientationSource,
-    Provenance, Recording, Repair, RepairKind, RECORDING_RATE_HZ,
+    Calibration, CalibrationFit, CalibrationMethod, GroundTruth, Labels, Metadata,
+    OrientationSource, Provenance, Recording, Repair, RepairKind, RECORDING_RATE_HZ,
 };
 pub use summary::{CalibrationSummary, RecordingSummary};

@@ -223,6 +223,16 @@ pub struct Provenance {
     pub repairs: Vec<Repair>,
 }
 
+/// The training labels of a recording, in the world frame of its input
+/// ([`Recording::labels_in_input_frame`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Labels {
+    /// Velocity (m/s), one per sample.
+    pub velocity: Vec<Vector3<f64>>,
+    /// Angular velocity (rad/s), one per sample.
+    pub angular_velocity: Vec<Vector3<f64>>,
+}
+
 /// One recording: 100 Hz, gravity-aligned world frame (z up, heading free).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
@@ -369,6 +379,30 @@ impl Recording {
             t: self.t.clone(),
             p: gt.position.clone(),
             q: Some(gt.orientation.clone()),
+        })
+    }
+
+    /// The ground-truth velocity and angular velocity expressed in the world frame the IMU series
+    /// were rotated into: `R(t) · R_gt(t)⁻¹ · v(t)` with `R` = [`Recording::orientation`], i.e.
+    /// the body-frame motion turned by the same rotation as the input. These are the training
+    /// labels. With the ground-truth orientation source the two frames are one and the labels
+    /// are the ground truth's own; with the device's fused orientation its heading drifts away
+    /// from the ground truth's (CoreMotion on OxIOD's handheld/data1: up to 250° in 4 min), and
+    /// labels left in the ground-truth frame would contradict the input they are paired with.
+    pub fn labels_in_input_frame(&self) -> Option<Labels> {
+        let gt = self.ground_truth.as_ref()?;
+        if self.orientation_source == OrientationSource::GroundTruth {
+            return Some(Labels {
+                velocity: gt.velocity.clone(),
+                angular_velocity: gt.angular_velocity.clone(),
+            });
+        }
+        let turn = |k: usize| self.orientation[k] * gt.orientation[k].inverse();
+        Some(Labels {
+            velocity: (0..gt.len()).map(|k| turn(k) * gt.velocity[k]).collect(),
+            angular_velocity: (0..gt.len())
+                .map(|k| turn(k) * gt.angular_velocity[k])
+                .collect(),
         })
     }
 

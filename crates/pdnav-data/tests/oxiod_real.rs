@@ -177,3 +177,59 @@ fn device_orientation_source_puts_gravity_on_z() {
         assert!(horizontal <= 0.45, "{}: {f:?}", rec.metadata.sequence);
     }
 }
+
+/// Correlation over x and y of the 0.5-s averaged horizontal acceleration in the input's world
+/// frame with the 0.5-s averaged derivative of the velocity labels `v`.
+fn acceleration_agreement(rec: &Recording, v: &[Vector3<f64>]) -> f64 {
+    const HALF: usize = 25;
+    let n = rec.len();
+    let average = |x: &dyn Fn(usize) -> Vector3<f64>, i: usize| {
+        (i - HALF..=i + HALF).map(x).sum::<Vector3<f64>>() / (2 * HALF + 1) as f64
+    };
+    let a = |i: usize| rec.specific_force_world[i] - Vector3::new(0.0, 0.0, G);
+    let dv = |i: usize| (v[i + 1] - v[i - 1]) * (SECOND as f64 / 2.0);
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for i in SECOND..n - SECOND {
+        let (x, y) = (average(&a, i), average(&dv, i));
+        for axis in 0..2 {
+            ab += x[axis] * y[axis];
+            aa += x[axis] * x[axis];
+            bb += y[axis] * y[axis];
+        }
+    }
+    ab / (aa * bb).sqrt()
+}
+
+#[test]
+fn device_source_labels_follow_the_drifting_device_heading() {
+    let Some(root) = shared_data_or_skip("device_source_labels_follow_the_drifting_device_heading")
+    else {
+        return;
+    };
+    let mut drifted = 0;
+    for imu in imu_files(&root) {
+        let rec = load(&imu, OrientationSource::Device);
+        let name = &rec.metadata.sequence;
+        let v = rec.labels_in_input_frame().unwrap().velocity;
+        let gt = rec.ground_truth.as_ref().unwrap();
+        // The body-frame motion is the ground truth's: only the frame it is written in differs.
+        for k in (0..rec.len()).step_by(997) {
+            let body = rec.orientation[k].inverse() * v[k];
+            let want = gt.orientation[k].inverse() * gt.velocity[k];
+            assert!((body - want).norm() < 1e-9, "{name} sample {k}");
+        }
+        let input_frame = acceleration_agreement(&rec, &v);
+        let gt_frame = acceleration_agreement(&rec, &gt.velocity);
+        eprintln!("{name}: acceleration agreement {input_frame:.2} (labels in the Vicon frame: {gt_frame:.2})");
+        assert!(input_frame > 0.55, "{name}: {input_frame}");
+        assert!(
+            input_frame > gt_frame - 0.05,
+            "{name}: {input_frame} vs {gt_frame}"
+        );
+        if gt_frame < 0.2 {
+            drifted += 1;
+        }
+    }
+    // handheld/data1 imu2 and imu4: CoreMotion's heading drifts by 146° and 250° in 4 minutes.
+    assert!(drifted >= 2, "{drifted} recordings with a drifted heading");
+}

@@ -5,6 +5,7 @@
 pub mod diffusion;
 pub mod loss;
 pub mod pedestrian_diffusion;
+mod safetensors_file;
 pub mod spectra;
 pub mod text;
 pub mod unet;

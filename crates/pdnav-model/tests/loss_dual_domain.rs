@@ -8,35 +8,11 @@ use pdnav_model::loss::{DualDomainLoss, LossConfig};
 use pdnav_model::spectra::SpectralCodec;
 use serde_json::Value;
 
-fn golden() -> Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/loss/dual_domain_golden.json"
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("json")
-}
+mod golden_support;
+use golden_support::{floats, golden, scalar, tensor, values};
 
-fn floats(v: &Value, key: &str) -> Vec<f64> {
-    v[key]
-        .as_array()
-        .unwrap_or_else(|| panic!("{key} missing"))
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-fn tensor<const D: usize>(values: &[f64], shape: [usize; D], device: &Device) -> Tensor<D> {
-    let values: Vec<f32> = values.iter().map(|&v| v as f32).collect();
-    Tensor::from_data(TensorData::new(values, shape), device)
-}
-
-fn scalar(t: Tensor<1>) -> f64 {
-    t.into_scalar::<f32>() as f64
-}
-
-fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data().try_to_vec::<f32>().expect("f32 data")
-}
+/// The torch dual-domain loss goldens (tests/fixtures/loss).
+const GOLDEN: &str = "loss/dual_domain_golden.json";
 
 fn config_of(v: &Value) -> LossConfig {
     let f = |k: &str| v[k].as_f64().unwrap();
@@ -90,7 +66,7 @@ fn presets_differ_only_in_the_similarity_factor() {
 #[test]
 fn matches_torch_golden_for_all_configs() {
     let device = Device::flex();
-    let g = golden();
+    let g = golden(GOLDEN);
     let log_vars: Vec<f64> = g["log_vars"]
         .as_array()
         .unwrap()
@@ -135,7 +111,7 @@ fn matches_torch_golden_for_all_configs() {
 fn perfect_prediction_leaves_only_the_log_variances() {
     // All Huber arguments vanish and every cosine is 1, so total = Σ s_mk.
     let device = Device::flex();
-    let g = golden();
+    let g = golden(GOLDEN);
     let log_vars: Vec<f64> = (0..10).map(|i| 0.1 * i as f64 - 0.3).collect();
     let loss = with_log_vars(LossConfig::authors().init(&device), &log_vars, &device);
     let x = inputs(&g, &device);
@@ -201,7 +177,7 @@ fn huber_and_cosine_terms_closed_form() {
 fn log_variance_gradient_is_one_minus_the_weighted_term() {
     // ∂/∂s [exp(−s)·ℓ + s] = 1 − exp(−s)·ℓ.
     let device = Device::flex().autodiff();
-    let g = golden();
+    let g = golden(GOLDEN);
     let log_vars: Vec<f64> = (0..10).map(|i| 0.05 * i as f64).collect();
     let loss = with_log_vars(LossConfig::authors().init(&device), &log_vars, &device);
     let x = inputs(&g, &device);

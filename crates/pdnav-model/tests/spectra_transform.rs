@@ -6,33 +6,12 @@ use pdnav_model::spectra::{
     fold_spectrum, from_unet_output, split_unet_input, to_unet_input, to_unet_output,
     unfold_spectrum, SpectralCodec, Standardization, Stft, StftConfig,
 };
-use serde_json::Value;
 
-fn golden() -> Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/spectra/stft_golden.json"
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("json")
-}
+mod golden_support;
+use golden_support::{floats, golden, tensor, values};
 
-fn floats(v: &Value, key: &str) -> Vec<f64> {
-    v[key]
-        .as_array()
-        .unwrap_or_else(|| panic!("{key} missing"))
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
-fn tensor<const D: usize>(values: &[f64], shape: [usize; D], device: &Device) -> Tensor<D> {
-    let values: Vec<f32> = values.iter().map(|&v| v as f32).collect();
-    Tensor::from_data(TensorData::new(values, shape), device)
-}
-
-fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data().try_to_vec::<f32>().expect("f32 data")
-}
+/// The torch/numpy STFT goldens (tests/fixtures/spectra).
+const GOLDEN: &str = "spectra/stft_golden.json";
 
 fn max_abs_diff(a: &[f32], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
@@ -52,7 +31,7 @@ fn paper_config_gives_16_bins_by_8_frames() {
 #[test]
 fn stft_matches_torch_golden() {
     let device = Device::flex();
-    let g = golden();
+    let g = golden(GOLDEN);
     let stft = Stft::paper(&device).unwrap();
     let x = tensor(&floats(&g, "signal"), [2, 6, 100], &device);
     let spec = stft.forward(x).unwrap();
@@ -64,7 +43,7 @@ fn stft_matches_torch_golden() {
 #[test]
 fn istft_matches_torch_golden_for_an_arbitrary_spectrum() {
     let device = Device::flex();
-    let g = golden();
+    let g = golden(GOLDEN);
     let stft = Stft::paper(&device).unwrap();
     let s = tensor(&floats(&g, "any_spectrum"), [2, 6, 16, 8, 2], &device);
     let x = stft.inverse(s).unwrap();
@@ -77,7 +56,7 @@ fn istft_matches_torch_golden_for_an_arbitrary_spectrum() {
 fn agrees_with_the_core_signal_module() {
     // pdnav_core::signal::Stft is the project's f64-accumulating CPU reference.
     let device = Device::flex();
-    let g = golden();
+    let g = golden(GOLDEN);
     let core = pdnav_core::signal::Stft::paper();
     let stft = Stft::paper(&device).unwrap();
 
@@ -115,7 +94,7 @@ fn agrees_with_the_core_signal_module() {
 #[test]
 fn round_trip_recovers_the_signal() {
     let device = Device::flex();
-    let g = golden();
+    let g = golden(GOLDEN);
     let stft = Stft::paper(&device).unwrap();
     let signal = floats(&g, "signal");
     let x = tensor(&signal, [2, 6, 100], &device);
@@ -148,7 +127,7 @@ fn stft_of_a_constant_has_the_window_sum_in_the_dc_bin() {
 fn gradients_flow_through_istft() {
     // d<istft(S), c>/dS from torch autograd.
     let device = Device::flex().autodiff();
-    let g = golden();
+    let g = golden(GOLDEN);
     let stft = Stft::paper(&device).unwrap();
     let s = tensor(&floats(&g, "any_spectrum"), [2, 6, 16, 8, 2], &device).require_grad();
     let c = tensor(&floats(&g, "weights"), [2, 6, 100], &device);
@@ -163,7 +142,7 @@ fn gradients_flow_through_istft() {
 fn gradients_flow_through_the_round_trip_to_the_signal() {
     // istft(stft(x)) = x, so d<istft(stft(x)), c>/dx = c.
     let device = Device::flex().autodiff();
-    let g = golden();
+    let g = golden(GOLDEN);
     let stft = Stft::paper(&device).unwrap();
     let x = tensor(&floats(&g, "signal"), [2, 6, 100], &device).require_grad();
     let weights = floats(&g, "weights");
@@ -229,7 +208,7 @@ fn standardization_uses_the_authors_constants_on_re_and_im() {
 #[test]
 fn codec_denormalises_before_the_istft() {
     let device = Device::flex();
-    let g = golden();
+    let g = golden(GOLDEN);
     let codec = SpectralCodec::paper(&device).unwrap();
     // The bases are graph constants, not trainable parameters.
     assert_eq!(burn::module::Module::num_params(&codec), 0);

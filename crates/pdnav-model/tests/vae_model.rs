@@ -9,18 +9,8 @@ use pdnav_model::vae::{
 };
 use serde_json::Value;
 
-fn tensor<const D: usize>(values: &[f64], shape: [usize; D], device: &Device) -> Tensor<D> {
-    let values: Vec<f32> = values.iter().map(|&v| v as f32).collect();
-    Tensor::from_data(TensorData::new(values, shape), device)
-}
-
-fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data().try_to_vec::<f32>().expect("f32 data")
-}
-
-fn scalar(t: Tensor<1>) -> f64 {
-    t.into_scalar::<f32>() as f64
-}
+mod golden_support;
+use golden_support::{floats, golden, scalar, tensor, values};
 
 #[test]
 fn paper_encoder_has_exactly_2_625_536_parameters() {
@@ -181,23 +171,6 @@ fn controller_drives_kl_to_the_target_on_a_toy_problem() {
     assert!(beta_100 > beta_20 && beta_20 > 1.0);
 }
 
-fn vae_golden() -> Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/vae/vae_loss_golden.json"
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("json")
-}
-
-fn floats(v: &Value, key: &str) -> Vec<f64> {
-    v[key]
-        .as_array()
-        .unwrap_or_else(|| panic!("{key} missing"))
-        .iter()
-        .map(|x| x.as_f64().expect("number"))
-        .collect()
-}
-
 fn num(v: &Value, key: &str) -> f64 {
     v[key].as_f64().unwrap_or_else(|| panic!("{key} missing"))
 }
@@ -224,7 +197,7 @@ fn golden_input(g: &Value, device: &Device) -> VaeLossInput {
 #[test]
 fn vae_loss_matches_torch_golden() {
     let device = Device::flex();
-    let g = vae_golden();
+    let g = golden("vae/vae_loss_golden.json");
     let mut loss = VaeLossConfig {
         latent: g["latent"].as_u64().unwrap() as usize,
         ..VaeLossConfig::authors()

@@ -24,6 +24,7 @@ use crate::config::{
 use crate::evaluation::{load_eval_data, run_eval, EvalModel, EvalOptions, PAPER_SWEEP};
 use crate::pipeline::{prepare_data, run_model, train_pd, train_vae, VAE_RUN_DIR};
 use crate::report::ReportFiles;
+use crate::side_by_side::{train_side_by_side, SideRun};
 use crate::sources::RunSplit;
 use crate::trainer::TrainOptions;
 use crate::{Error, Result};
@@ -35,6 +36,9 @@ const TRAINING_SHARE: f64 = 0.5;
 /// Shares of the training time: VAE, PD, regression (the VAE steps are far cheaper).
 const VAE_SHARE: f64 = 0.1;
 const MODEL_SHARE: f64 = 0.45;
+/// The demo's learning rate: its few hundred steps need a larger one than the authors' 1e-4
+/// (the published OxIOD model was trained at the same rate; docs/RESULTS.md).
+const DEMO_LR: f64 = 5e-4;
 /// Validation passes per training run.
 const VALIDATIONS: usize = 4;
 /// Relative cost of one VAE step against one PD step (measured: about 1/40).
@@ -56,6 +60,9 @@ pub struct DemoOptions {
     /// Overall time budget in minutes.
     pub budget_minutes: f64,
     pub progress: bool,
+    /// The `pdnav` executable. With it, on two or more cores, PD and its regression ablation
+    /// train at once in child processes ([`crate::side_by_side`]), each for twice the steps.
+    pub executable: Option<PathBuf>,
 }
 
 impl DemoOptions {
@@ -66,6 +73,7 @@ impl DemoOptions {
             oxiod: None,
             budget_minutes: FULL_BUDGET_MINUTES,
             progress: true,
+            executable: None,
         }
     }
 }
@@ -79,6 +87,9 @@ pub struct DemoPlan {
     pub batch: usize,
     pub vae_steps: usize,
     pub model_steps: usize,
+    /// PD and the regression ablation train at once (`pdnav train pd` child processes).
+    #[serde(default)]
+    pub side_by_side: bool,
     /// Measured seconds per training step of the model (0 when not calibrated).
     pub seconds_per_step: f64,
 }
@@ -117,11 +128,16 @@ pub fn run_demo(options: &DemoOptions) -> Result<DemoReport> {
     say(
         options,
         &format!(
-            "plan: {} model, batch {}, VAE {} steps, PD and regression {} steps each{}",
+            "plan: {} model, batch {}, VAE {} steps, PD and regression {} steps each{}{}",
             plan.preset,
             plan.batch,
             plan.vae_steps,
             plan.model_steps,
+            if plan.side_by_side {
+                ", side by side"
+            } else {
+                ""
+            },
             if plan.seconds_per_step > 0.0 {
                 format!(" (measured {:.2} s per step)", plan.seconds_per_step)
             } else {
@@ -139,21 +155,31 @@ pub fn run_demo(options: &DemoOptions) -> Result<DemoReport> {
         &pd_dir.join(VAE_RUN_DIR),
         |o| train_vae(&pd, &pd_dir, o).map(|_| ()),
     )?;
-    stage(options, "PD training", &pd_dir, |o| {
-        train_pd(&pd, &pd_dir, o).map(|_| ())
-    })?;
     let regression = run_config(
         &plan,
         &options.out,
         ObjectiveChoice::Regression,
-        Some(pd_dir.join(VAE_RUN_DIR)),
+        Some(std::path::absolute(pd_dir.join(VAE_RUN_DIR)).map_err(Error::io(&pd_dir))?),
     );
-    stage(
-        options,
-        "regression ablation training",
-        &regression_dir,
-        |o| train_pd(&regression, &regression_dir, o).map(|_| ()),
-    )?;
+    match options.executable.as_deref().filter(|_| plan.side_by_side) {
+        Some(exe) => train_both(
+            options,
+            &plan,
+            exe,
+            [(&pd, &pd_dir), (&regression, &regression_dir)],
+        )?,
+        None => {
+            stage(options, "PD training", &pd_dir, |o| {
+                train_pd(&pd, &pd_dir, o).map(|_| ())
+            })?;
+            stage(
+                options,
+                "regression ablation training",
+                &regression_dir,
+                |o| train_pd(&regression, &regression_dir, o).map(|_| ()),
+            )?;
+        }
+    }
 
     say(options, "evaluating both models on the test split");
     let config_path = options.out.join("data.toml");
@@ -196,6 +222,79 @@ fn say(options: &DemoOptions, line: &str) {
     }
 }
 
+/// PD and the regression ablation at once, each in a child process; finished runs are kept and
+/// unfinished ones resume.
+fn train_both(
+    options: &DemoOptions,
+    plan: &DemoPlan,
+    executable: &Path,
+    runs: [(&RunConfig, &PathBuf); 2],
+) -> Result<()> {
+    let mut todo = Vec::new();
+    for ((config, dir), name) in runs.into_iter().zip(["PD", "regression"]) {
+        let dir = std::path::absolute(dir).map_err(Error::io(dir))?;
+        match run_state(&dir)? {
+            Some(s) if s.finished => {
+                say(
+                    options,
+                    &format!("{name} training: already done in {}", dir.display()),
+                );
+            }
+            state => {
+                let mut config = config.clone();
+                absolute_roots(&mut config)?;
+                todo.push(SideRun {
+                    name: name.into(),
+                    config,
+                    dir,
+                    resume: state.is_some(),
+                    steps: plan.model_steps,
+                });
+            }
+        }
+    }
+    if todo.is_empty() {
+        return Ok(());
+    }
+    say(
+        options,
+        &format!(
+            "training {} side by side (logs: {})",
+            todo.iter()
+                .map(|r| r.name.as_str())
+                .collect::<Vec<_>>()
+                .join(" and "),
+            todo.iter()
+                .map(|r| r.dir.join("train.log").display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    );
+    train_side_by_side(executable, &todo, options.progress)?;
+    if crate::interrupt::requested() {
+        return Err(Error::invalid(
+            "interrupted: run the demo again into the same folder to continue",
+        ));
+    }
+    Ok(())
+}
+
+/// The training state of a run folder's last checkpoint, if it has one.
+fn run_state(dir: &Path) -> Result<Option<TrainState>> {
+    match RunDir::new(dir).existing_last()? {
+        Some(l) => Ok(Some(TrainState::read(&l.join(STATE_FILE))?)),
+        None => Ok(None),
+    }
+}
+
+/// Data roots as absolute paths (a configuration file's relative roots are read from its folder).
+fn absolute_roots(config: &mut RunConfig) -> Result<()> {
+    for s in &mut config.data.sources {
+        s.root = std::path::absolute(&s.root).map_err(Error::io(&s.root))?;
+    }
+    Ok(())
+}
+
 /// Runs a training stage unless its run folder holds a finished run; resumes an unfinished one.
 fn stage(
     options: &DemoOptions,
@@ -203,11 +302,7 @@ fn stage(
     dir: &Path,
     run: impl FnOnce(&TrainOptions) -> Result<()>,
 ) -> Result<()> {
-    let last = RunDir::new(dir).existing_last()?;
-    let state = match &last {
-        Some(l) => Some(TrainState::read(&l.join(STATE_FILE))?),
-        None => None,
-    };
+    let state = run_state(dir)?;
     if state.as_ref().is_some_and(|s| s.finished) {
         say(
             options,
@@ -262,6 +357,8 @@ fn make_plan(options: &DemoOptions) -> Result<DemoPlan> {
         batch: if options.quick { 8 } else { 16 },
         vae_steps: QUICK_STEPS,
         model_steps: QUICK_STEPS,
+        side_by_side: options.executable.is_some()
+            && std::thread::available_parallelism().is_ok_and(|n| n.get() >= 2),
         seconds_per_step: 0.0,
     };
     if options.quick {
@@ -277,7 +374,13 @@ fn make_plan(options: &DemoOptions) -> Result<DemoPlan> {
     // Validation costs about one training step's worth per 3 validation windows.
     let validation_s =
         VALIDATIONS as f64 * config.data.max_val_windows as f64 / plan.batch as f64 * s / 3.0;
-    plan.model_steps = (((training_s * MODEL_SHARE) - validation_s) / s).max(10.0) as usize;
+    // Side by side, each model has both models' share of the time.
+    let share = if plan.side_by_side {
+        2.0 * MODEL_SHARE
+    } else {
+        MODEL_SHARE
+    };
+    plan.model_steps = (((training_s * share) - validation_s) / s).max(10.0) as usize;
     plan.vae_steps = ((training_s * VAE_SHARE) / (s * VAE_STEP_COST)).max(10.0) as usize;
     plan.seconds_per_step = s;
     Ok(plan)
@@ -329,6 +432,7 @@ fn run_config(
     let steps = |n: usize| TrainConfig {
         steps: Some(n),
         batch: plan.batch,
+        lr: DEMO_LR,
         validate_every: (n / VALIDATIONS).max(1),
         checkpoint_every: (n / VALIDATIONS).max(1),
         ..TrainConfig::default()
@@ -385,9 +489,7 @@ pub fn oxiod_source(root: &Path) -> Result<SourceConfig> {
 /// The data sources as a configuration file, for the evaluation's test split.
 fn write_data_config(config: &RunConfig, path: &Path) -> Result<()> {
     let mut data_only = config.clone();
-    for s in &mut data_only.data.sources {
-        s.root = std::path::absolute(&s.root).map_err(Error::io(&s.root))?;
-    }
+    absolute_roots(&mut data_only)?;
     let text = toml::to_string_pretty(&data_only)
         .map_err(|e| Error::invalid(format!("cannot write the demo's data configuration: {e}")))?;
     crate::atomic::write_file(path, text.as_bytes())

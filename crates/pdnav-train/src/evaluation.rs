@@ -46,6 +46,8 @@ const OVERLAY_POINTS: usize = 400;
 const EMBEDDED_WINDOWS: usize = 300;
 /// Batch sizes of the latency measurement.
 const LATENCY_BATCHES: [usize; 2] = [1, 32];
+/// Label of the reference run that stays at the first ground-truth pose.
+pub const STANDING_STILL: &str = "Standing still";
 /// Output frames of one window (PD's dense output).
 const FRAMES_PER_WINDOW: usize = WINDOW_LENGTH;
 
@@ -68,6 +70,8 @@ pub struct EvalOptions {
     /// Sequences the sweep and the ablation run on (all when `None`), to bound their cost.
     pub extra_max_sequences: Option<usize>,
     pub prompt_ablation: bool,
+    /// Adds the standing-still reference run (zero velocity from the first pose).
+    pub standing_still: bool,
     pub computation: bool,
     pub embedding: bool,
     pub seed: u64,
@@ -85,6 +89,7 @@ impl Default for EvalOptions {
             sweep: PAPER_SWEEP.to_vec(),
             extra_max_sequences: None,
             prompt_ablation: true,
+            standing_still: true,
             computation: true,
             embedding: true,
             seed: crate::inference::DEFAULT_SEED,
@@ -276,6 +281,19 @@ pub fn evaluate_models(
         }
     }
     bar.finish_and_clear();
+    if options.standing_still {
+        let sequences = data
+            .iter()
+            .map(|r| scorer.score(r, &DensePrediction::standing_still(&r.recording), false))
+            .collect::<Result<_>>()?;
+        runs.push(ModelRun::new(
+            STANDING_STILL,
+            None,
+            Prompt::None,
+            sequences,
+            &aggregation,
+        )?);
+    }
 
     let computation = if options.computation {
         models

@@ -91,6 +91,22 @@ pub struct DensePrediction {
     pub windows: usize,
 }
 
+impl DensePrediction {
+    /// The standing-still reference: zero velocity and angular velocity at every sample, so the
+    /// trajectory stays at the first pose. Any useful model must beat its ATE.
+    pub fn standing_still(recording: &Recording) -> DensePrediction {
+        let n = recording.len();
+        DensePrediction {
+            t: recording.t.clone(),
+            velocity: vec![Vector3::zeros(); n],
+            angular_velocity: vec![Vector3::zeros(); n],
+            prompt: String::new(),
+            steps: 0,
+            windows: 0,
+        }
+    }
+}
+
 /// A trained model ready to predict.
 #[derive(Debug)]
 pub struct Predictor {
@@ -287,6 +303,33 @@ pub fn load_recording(
     Ok(pdnav_data::load(path, format, &options)?)
 }
 
+/// How an inferred trajectory compares with the recording's ground truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundTruthScore {
+    pub position_ate_m: f64,
+    pub position_tlr: Option<f64>,
+    /// Position ATE of staying at the first ground-truth pose.
+    pub standing_still_ate_m: f64,
+}
+
+impl GroundTruthScore {
+    /// `None` without ground truth.
+    pub fn of(prediction: &DensePrediction, recording: &Recording) -> Result<Option<Self>> {
+        let Some(gt) = recording.ground_truth_trajectory() else {
+            return Ok(None);
+        };
+        let config = pdnav_core::metrics::MetricsConfig::default();
+        let est = pdnav_core::metrics::evaluate(&gt, &integrate(prediction, recording)?, &config)?;
+        let still = integrate(&DensePrediction::standing_still(recording), recording)?;
+        let still = pdnav_core::metrics::evaluate(&gt, &still, &config)?;
+        Ok(Some(GroundTruthScore {
+            position_ate_m: est.position.ate,
+            position_tlr: est.position.tlr,
+            standing_still_ate_m: still.position.ate,
+        }))
+    }
+}
+
 /// What [`infer_file`] wrote.
 #[derive(Debug, Clone)]
 pub struct InferReport {
@@ -298,6 +341,9 @@ pub struct InferReport {
     pub steps: usize,
     pub prompt: String,
     pub started_from_ground_truth: bool,
+    /// Against the recording's ground truth, where it has one (evo's defaults: euclidean, no
+    /// alignment, 3D), with the standing-still reference beside it.
+    pub score: Option<GroundTruthScore>,
     pub seconds: f64,
 }
 
@@ -323,6 +369,7 @@ pub fn infer_file(
     pdnav_core::io::write_tum(out, &trajectory)?;
     let csv = out.with_extension("csv");
     write_dense_csv(&csv, &prediction)?;
+    let score = GroundTruthScore::of(&prediction, &recording)?;
     Ok(InferReport {
         model_dir: predictor.dir.clone(),
         tum: out.to_path_buf(),
@@ -332,6 +379,7 @@ pub fn infer_file(
         steps: prediction.steps,
         prompt: prediction.prompt,
         started_from_ground_truth: recording.ground_truth.is_some(),
+        score,
         seconds: started.elapsed().as_secs_f64(),
     })
 }

@@ -5,7 +5,9 @@
 //! * [`trainer`]: the training loop shared by the VAE pre-training ([`vae_task`]) and PD, with
 //!   its [`schedule`], [`ema`], [`checkpoint`]s and [`metrics_log`];
 //! * [`inference`]: a recording through a trained model to dense velocity and a trajectory;
-//! * [`evaluation`]: the paper's tables for any data, as a [`report`].
+//! * [`evaluation`]: the paper's tables for any data, as a [`report`];
+//! * [`demo`]: the whole pipeline on simulated (and real) data, its two model trainings run
+//!   [`side_by_side`].
 
 pub mod atomic;
 pub mod checkpoint;
@@ -24,6 +26,7 @@ pub mod report;
 pub mod samples;
 pub mod schedule;
 pub mod seed;
+pub mod side_by_side;
 pub mod sources;
 pub mod trainer;
 pub mod vae_task;

@@ -146,6 +146,16 @@ fn train_resume_infer_evaluate_tiny() {
     assert_eq!(csv.lines().count(), recording.len() + 1);
     assert_eq!(csv.lines().next(), Some("t,vx,vy,vz,wx,wy,wz"));
 
+    // The printed score is the written trajectory's, and the evaluation's first row agrees.
+    let score = r
+        .score
+        .clone()
+        .expect("a recording with ground truth is scored");
+    let m_file = evaluate(&gt, &est, &MetricsConfig::default()).unwrap();
+    assert!(
+        (score.position_ate_m - m_file.position.ate).abs() < 1e-6 * (1.0 + m_file.position.ate)
+    );
+
     // Evaluation: report files, and the headline numbers recomputed from the TUM file.
     let data_config = tmp.path().join("data.toml");
     std::fs::write(&data_config, toml::to_string(&config).unwrap()).unwrap();
@@ -170,8 +180,20 @@ fn train_resume_infer_evaluate_tiny() {
     }
     let back = read_report(&files.json).unwrap();
     assert_eq!(back, report);
-    assert_eq!(report.runs.len(), 2);
+    assert_eq!(report.runs.len(), 3);
     assert_eq!(report.runs[1].label, "tiny");
+    // The standing-still reference: ATE is the RMS distance of the ground truth from its start.
+    let still = &report.runs[2];
+    assert_eq!(still.label, pdnav_train::evaluation::STANDING_STILL);
+    let p = &recording.ground_truth.as_ref().unwrap().position;
+    let rms = (p.iter().map(|x| (x - p[0]).norm_squared()).sum::<f64>() / p.len() as f64).sqrt();
+    let still_ate = still.sequences[0].metrics_3d.position.ate;
+    assert!(
+        (still_ate - rms).abs() < 1e-9 * (1.0 + rms),
+        "{still_ate} vs {rms}"
+    );
+    assert_eq!(still.sequences[0].metrics_3d.position.tlr, Some(0.0));
+    assert!((score.standing_still_ate_m - rms).abs() < 1e-9 * (1.0 + rms));
     let first = &report.runs[0].sequences[0];
     let m = evaluate(
         &gt,

@@ -13,8 +13,8 @@
 
 use std::path::Path;
 
-use nalgebra::{UnitQuaternion, Vector3};
-use pdnav_core::geometry::{parse_quat, QuatOrder};
+use nalgebra::UnitQuaternion;
+use pdnav_core::geometry::QuatOrder;
 use pdnav_core::signal::{resample_linear, resample_slerp};
 
 use super::rate::{check_gaps, check_increasing, nominal_rate, to_recording_rate};
@@ -68,10 +68,10 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
 
     let imu = Stream::read(&imu_path, IMU_COLUMNS, MAX_IMU_GAP_S, &mut repairs)?;
     let gyro: Vec<_> = (0..imu.table.rows())
-        .map(|i| vec3(imu.table.row(i), 1))
+        .map(|i| imu.table.vec3(i, 1))
         .collect();
     let accel: Vec<_> = (0..imu.table.rows())
-        .map(|i| vec3(imu.table.row(i), 4))
+        .map(|i| imu.table.vec3(i, 4))
         .collect();
     let (t100, series) =
         to_recording_rate(&imu_path, &imu.t, &[&accel, &gyro], imu.rate_hz, imu.factor)?;
@@ -119,10 +119,6 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     .in_file(&imu_path)
 }
 
-fn vec3(row: &[f64], at: usize) -> Vector3<f64> {
-    Vector3::new(row[at], row[at + 1], row[at + 2])
-}
-
 /// One timestamped file: rows with missing values dropped (and reported), times checked.
 struct Stream {
     table: Table,
@@ -167,16 +163,9 @@ impl Stream {
 /// Ground-truth poses on the times `t` (within the file's span), with labels.
 fn ground_truth(gt: &Stream, t: &[f64]) -> Result<GroundTruth> {
     let path = &gt.table.path;
-    let position: Vec<_> = (0..gt.table.rows())
-        .map(|i| vec3(gt.table.row(i), 1))
-        .collect();
+    let position: Vec<_> = (0..gt.table.rows()).map(|i| gt.table.vec3(i, 1)).collect();
     let orientation = (0..gt.table.rows())
-        .map(|i| {
-            let r = gt.table.row(i);
-            parse_quat([r[4], r[5], r[6], r[7]], QuatOrder::Wxyz).map_err(|e| {
-                Error::parse(path, gt.table.lines[i], format!("quaternion w,x,y,z: {e}"))
-            })
-        })
+        .map(|i| gt.table.quat(i, 4, QuatOrder::Wxyz, "quaternion w,x,y,z"))
         .collect::<Result<Vec<UnitQuaternion<f64>>>>()?;
     let position = resample_linear(&gt.t, &position, t).in_file(path)?;
     let orientation = resample_slerp(&gt.t, &orientation, t).in_file(path)?;

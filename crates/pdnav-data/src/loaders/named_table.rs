@@ -9,6 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::table::{truncation_hint, Table};
 use crate::{Error, Result};
 
 /// The header line of a named table.
@@ -67,40 +68,12 @@ impl Header {
     }
 }
 
-/// The selected columns of a named table, row-major in the order they were selected.
-#[derive(Debug, Clone)]
-pub(crate) struct NamedTable {
-    pub path: PathBuf,
-    pub columns: usize,
-    values: Vec<f64>,
-    /// 1-based line number of each row in the file.
-    pub lines: Vec<usize>,
-    /// Whether each row has all its selected values (no empty field or NaN).
-    pub complete: Vec<bool>,
-}
-
-impl NamedTable {
-    pub fn rows(&self) -> usize {
-        self.lines.len()
-    }
-
-    /// Value `j` (in selection order) of row `i`.
-    pub fn get(&self, i: usize, j: usize) -> f64 {
-        self.values[i * self.columns + j]
-    }
-
-    /// Selected column `j` as a vector over the rows.
-    pub fn column(&self, j: usize) -> Vec<f64> {
-        (0..self.rows()).map(|i| self.get(i, j)).collect()
-    }
-}
-
 /// Reads `path`: `select` maps the header to the indices of the columns wanted (in the order the
-/// caller will address them); only those are parsed.
+/// caller will address them); only those are parsed, into a [`Table`] of the selected columns.
 pub(crate) fn read_named_table(
     path: &Path,
     select: impl FnOnce(&Header) -> Result<Vec<usize>>,
-) -> Result<NamedTable> {
+) -> Result<Table> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -126,13 +99,7 @@ pub(crate) fn read_named_table(
         names,
     };
     let picked = select(&header)?;
-    let mut table = NamedTable {
-        path: path.to_path_buf(),
-        columns: picked.len(),
-        values: Vec::new(),
-        lines: Vec::new(),
-        complete: Vec::new(),
-    };
+    let mut table = Table::empty(path, picked.len());
     // Line numbers from byte offsets: the csv reader's own line count skips blank lines.
     let mut lines = LineCounter::default();
     let mut record = csv::StringRecord::new();
@@ -150,17 +117,11 @@ pub(crate) fn read_named_table(
         let line = record
             .position()
             .map_or(0, |p| lines.line_at(&bytes, p.byte() as usize));
-        let mut complete = true;
-        for &j in &picked {
-            let field = record.get(j).unwrap_or("");
-            let value = parse_field(field).map_err(|msg| {
-                Error::parse(path, line, format!("column {:?}: {msg}", header.names[j]))
-            })?;
-            complete &= !value.is_nan();
-            table.values.push(value);
-        }
-        table.lines.push(line);
-        table.complete.push(complete);
+        table.push_row(
+            line,
+            picked.iter().map(|&j| record.get(j).unwrap_or("")),
+            |k| format!("{:?}", header.names[picked[k]]),
+        )?;
     }
     if table.rows() == 0 {
         return Err(Error::file(path, "no data rows after the header"));
@@ -208,26 +169,10 @@ fn csv_error(path: &Path, e: csv::Error, line: Option<usize>) -> Error {
             format!(
                 "expected {expected_len} comma-separated columns (as many as the header), found \
                  {len}{}",
-                if len < expected_len {
-                    " (missing columns, or a truncated file)"
-                } else {
-                    ""
-                }
+                truncation_hint(len as usize, expected_len as usize)
             ),
         ),
         other => Error::parse(path, line, format!("{other:?}")),
-    }
-}
-
-/// A finite number, or NaN for a missing value (empty field or `nan`).
-fn parse_field(field: &str) -> std::result::Result<f64, String> {
-    if field.is_empty() || field.eq_ignore_ascii_case("nan") {
-        return Ok(f64::NAN);
-    }
-    match field.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(v) => Err(format!("value {v} is not finite")),
-        Err(_) => Err(format!("{field:?} is not a number")),
     }
 }
 

@@ -28,7 +28,7 @@
 use std::path::{Component, Path};
 
 use nalgebra::{UnitQuaternion, Vector3};
-use pdnav_core::geometry::{parse_quat, QuatOrder};
+use pdnav_core::geometry::QuatOrder;
 
 use super::detect::oxiod_partner;
 use super::heading::align_heading;
@@ -300,10 +300,6 @@ fn flag_rows(
     Ok(flagged)
 }
 
-fn vec3(row: &[f64], at: usize) -> Vector3<f64> {
-    Vector3::new(row[at], row[at + 1], row[at + 2])
-}
-
 /// The IMU file in the device frame, repaired.
 struct ImuData {
     specific_force: Vec<Vector3<f64>>,
@@ -329,10 +325,10 @@ impl ImuData {
                 att.push(UnitQuaternion::identity());
             } else {
                 f.push(coremotion::specific_force(
-                    vec3(r, GRAVITY),
-                    vec3(r, USER_ACC),
+                    table.vec3(i, GRAVITY),
+                    table.vec3(i, USER_ACC),
                 ));
-                w.push(vec3(r, GYRO));
+                w.push(table.vec3(i, GYRO));
                 att.push(coremotion::attitude(
                     r[ATTITUDE],
                     r[ATTITUDE + 1],
@@ -366,25 +362,12 @@ impl Vicon {
         let n = table.rows();
         let (mut p, mut q) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for (i, &skip) in repaired.iter().enumerate() {
-            let r = table.row(i);
             if skip {
                 p.push(Vector3::zeros());
                 q.push(UnitQuaternion::identity());
             } else {
-                p.push(vec3(r, POSITION));
-                let raw = [
-                    r[ROTATION],
-                    r[ROTATION + 1],
-                    r[ROTATION + 2],
-                    r[ROTATION + 3],
-                ];
-                q.push(parse_quat(raw, QuatOrder::Xyzw).map_err(|e| {
-                    Error::parse(
-                        &table.path,
-                        table.lines[i],
-                        format!("rotation x,y,z,w: {e}"),
-                    )
-                })?);
+                p.push(table.vec3(i, POSITION));
+                q.push(table.quat(i, ROTATION, QuatOrder::Xyzw, "rotation x,y,z,w")?);
             }
         }
         fill_vec3(t, &mut p, &repaired).in_file(&table.path)?;

@@ -25,15 +25,13 @@ pub mod tilt_filter;
 use std::path::Path;
 
 use nalgebra::{UnitQuaternion, Vector3};
-use pdnav_core::geometry::{parse_quat, rotate_series, QuatOrder};
+use pdnav_core::geometry::{rotate_series, QuatOrder};
 
-use super::named_table::{read_named_table, Header, NamedTable};
-use super::synced::{RowNames, Stream};
+use super::named_table::{read_named_table, Header};
+use super::synced::Stream;
 use super::LoadOptions;
 use crate::error::InFile;
-use crate::recording::{
-    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording, RECORDING_RATE_HZ,
-};
+use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording, RECORDING_RATE_HZ};
 use crate::{Error, Result};
 
 /// Time columns and their unit in seconds.
@@ -101,66 +99,49 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         .iter()
         .map(|v| v * layout.time_scale)
         .collect();
-    let mut repairs = Vec::new();
-    let stream = Stream::new(
-        path,
-        &t,
-        &table.lines,
-        RowNames::Lines,
-        &table.complete,
-        MAX_GAP_S,
-        &mut repairs,
-    )?;
+    let stream = Stream::from_table(&table, &t, MAX_GAP_S)?;
     let vectors = |at: usize| -> Vec<Vector3<f64>> {
-        stream.kept.iter().map(|&i| vec3(&table, i, at)).collect()
+        stream.kept.iter().map(|&i| table.vec3(i, at)).collect()
     };
     let accel = vectors(ACC);
     check_accel_unit(path, &accel)?;
-    let (t100, [specific_force, gyro]) = stream.imu_at_recording_rate([&accel, &vectors(GYRO)])?;
+    let imu = stream.device_imu(&accel, &vectors(GYRO))?;
 
     let orientation = if layout.quat {
         let q = stream
             .kept
             .iter()
-            .map(|&i| quat(&table, i))
+            .map(|&i| table.quat(i, QUAT, QuatOrder::Wxyz, "orientation"))
             .collect::<Result<Vec<_>>>()?;
-        let q100 = stream.orientations_at(&q, &t100)?;
-        check_world_gravity(path, &q100, &specific_force)?;
+        let q100 = stream.orientations_at(&q, &imu.t)?;
+        check_world_gravity(path, &q100, &imu.specific_force)?;
         q100
     } else {
-        tilt_filter::tilt_attitude(&specific_force, &gyro, 1.0 / RECORDING_RATE_HZ)
+        tilt_filter::tilt_attitude(&imu.specific_force, &imu.gyro, 1.0 / RECORDING_RATE_HZ)
     };
     let ground_truth = if layout.pos {
         let pos_at = if layout.quat { QUAT + 4 } else { QUAT };
-        let position = stream.positions_at(&vectors(pos_at), &t100)?;
-        Some(GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(path)?)
+        let position = stream.positions_at(&vectors(pos_at), &imu.t)?;
+        Some(GroundTruth::from_poses(&imu.t, position, orientation.clone()).in_file(path)?)
     } else {
         None
     };
-    let sequence = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    Recording::from_device_frame(
-        t100,
-        specific_force,
-        gyro,
+    let metadata = Metadata {
+        dataset: "phone".into(),
+        sequence: path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        ..Metadata::default()
+    };
+    stream.recording(
+        imu,
         orientation,
         OrientationSource::Device,
         ground_truth,
-        Metadata {
-            dataset: "phone".into(),
-            sequence,
-            ..Metadata::default()
-        },
-        Provenance {
-            files: vec![path.to_path_buf()],
-            native_rate_hz: stream.measured_hz,
-            calibration: Calibration::from_dataset(),
-            repairs,
-        },
+        metadata,
+        vec![path.to_path_buf()],
     )
-    .in_file(path)
 }
 
 /// Picks the columns in the order time, accelerometer, gyro, [quaternion w, x, y, z],
@@ -237,16 +218,6 @@ fn vector_columns<const N: usize>(
             ),
         )),
     }
-}
-
-fn vec3(table: &NamedTable, i: usize, at: usize) -> Vector3<f64> {
-    Vector3::new(table.get(i, at), table.get(i, at + 1), table.get(i, at + 2))
-}
-
-fn quat(table: &NamedTable, i: usize) -> Result<UnitQuaternion<f64>> {
-    let raw = [0, 1, 2, 3].map(|k| table.get(i, QUAT + k));
-    parse_quat(raw, QuatOrder::Wxyz)
-        .map_err(|e| Error::parse(&table.path, table.lines[i], format!("orientation: {e}")))
 }
 
 fn check_accel_unit(path: &Path, accel: &[Vector3<f64>]) -> Result<()> {

@@ -20,17 +20,15 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
-use pdnav_core::geometry::{parse_quat, QuatOrder};
+use pdnav_core::geometry::QuatOrder;
 
 use super::heading::align_heading;
-use super::named_table::{read_named_table, NamedTable};
-use super::split::{no_such_split, read_list, Split, SplitList};
-use super::synced::{RowNames, Stream};
+use super::named_table::read_named_table;
+use super::split::{list_file, read_list, Split, SplitList, TRAIN_VAL_TEST_LISTS};
+use super::synced::Stream;
 use super::LoadOptions;
 use crate::error::InFile;
-use crate::recording::{
-    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording,
-};
+use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording};
 use crate::{Error, Result};
 
 /// The columns read, by name (RIDI's `gen_dataset.py` writes these).
@@ -80,33 +78,23 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         names.map(|n| h.require(n)).collect()
     })?;
     let t: Vec<f64> = table.column(T).iter().map(|v| v * NS_TO_S).collect();
-    let mut repairs = Vec::new();
-    let stream = Stream::new(
-        &csv,
-        &t,
-        &table.lines,
-        RowNames::Lines,
-        &table.complete,
-        MAX_GAP_S,
-        &mut repairs,
-    )?;
+    let stream = Stream::from_table(&table, &t, MAX_GAP_S)?;
 
     let vectors = |at: usize| -> Vec<Vector3<f64>> {
-        stream.kept.iter().map(|&i| vec3(&table, i, at)).collect()
+        stream.kept.iter().map(|&i| table.vec3(i, at)).collect()
     };
     let quats = |at: usize, what: &str| -> Result<Vec<UnitQuaternion<f64>>> {
         stream
             .kept
             .iter()
-            .map(|&i| quat(&table, i, at, what))
+            .map(|&i| table.quat(i, at, QuatOrder::Wxyz, what))
             .collect()
     };
-    let (t100, [specific_force, gyro]) =
-        stream.imu_at_recording_rate([&vectors(ACCE), &vectors(GYRO)])?;
-    let tango = stream.orientations_at(&quats(ORI, "ori")?, &t100)?;
-    let game_rv = stream.orientations_at(&quats(RV, "rv")?, &t100)?;
-    let position = stream.positions_at(&vectors(POS), &t100)?;
-    let ground_truth = GroundTruth::from_poses(&t100, position, tango).in_file(&csv)?;
+    let imu = stream.device_imu(&vectors(ACCE), &vectors(GYRO))?;
+    let tango = stream.orientations_at(&quats(ORI, "ori_w,x,y,z")?, &imu.t)?;
+    let game_rv = stream.orientations_at(&quats(RV, "rv_w,x,y,z")?, &imu.t)?;
+    let position = stream.positions_at(&vectors(POS), &imu.t)?;
+    let ground_truth = GroundTruth::from_poses(&imu.t, position, tango).in_file(&csv)?;
 
     let source = options.orientation.unwrap_or(OrientationSource::Device);
     let orientation = match source {
@@ -116,32 +104,15 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
             &(ground_truth.orientation[0] * game_rv[0].inverse()),
         ),
     };
-    Recording::from_device_frame(
-        t100,
-        specific_force,
-        gyro,
+    let metadata = metadata(&sequence_name(&csv));
+    stream.recording(
+        imu,
         orientation,
         source,
         Some(ground_truth),
-        metadata(&sequence_name(&csv)),
-        Provenance {
-            files: vec![csv.clone()],
-            native_rate_hz: stream.measured_hz,
-            calibration: Calibration::from_dataset(),
-            repairs,
-        },
+        metadata,
+        vec![csv],
     )
-    .in_file(&csv)
-}
-
-fn vec3(table: &NamedTable, i: usize, at: usize) -> Vector3<f64> {
-    Vector3::new(table.get(i, at), table.get(i, at + 1), table.get(i, at + 2))
-}
-
-fn quat(table: &NamedTable, i: usize, at: usize, what: &str) -> Result<UnitQuaternion<f64>> {
-    let raw = [0, 1, 2, 3].map(|k| table.get(i, at + k));
-    parse_quat(raw, QuatOrder::Wxyz)
-        .map_err(|e| Error::parse(&table.path, table.lines[i], format!("{what}_w,x,y,z: {e}")))
 }
 
 /// The `processed/data.csv` of a sequence given as the sequence folder, `processed/` or the file.
@@ -199,18 +170,7 @@ pub fn metadata(sequence: &str) -> Metadata {
 /// RIDI's split list `<root>/{train,val,test}_list.txt`; a name `s` is found in
 /// `<root>/data_publish_v2/s`, `<root>/datasets/data_publish_v2/s` or `<root>/s`.
 pub fn split_list(root: &Path, split: Split) -> Result<SplitList> {
-    let file = match split {
-        Split::Train => "train_list.txt",
-        Split::Val => "val_list.txt",
-        Split::Test => "test_list.txt",
-        Split::TestSeen | Split::TestUnseen => {
-            return Err(no_such_split(
-                "RIDI",
-                split,
-                &[Split::Train, Split::Val, Split::Test],
-            ))
-        }
-    };
+    let file = list_file("RIDI", split, &TRAIN_VAL_TEST_LISTS)?;
     read_list(
         &root.join(file),
         |name| {

@@ -31,13 +31,11 @@ use pdnav_core::geometry::{parse_quat, QuatOrder};
 use serde_json::Value;
 
 use super::heading::align_heading;
-use super::split::{no_such_split, read_list, Split, SplitList};
+use super::split::{list_file, read_list, Split, SplitList};
 use super::synced::{row_error, RowNames, Stream};
 use super::LoadOptions;
 use crate::error::InFile;
-use crate::recording::{
-    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording,
-};
+use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording};
 use crate::{Error, Result};
 
 pub const DATA_FILE: &str = "data.hdf5";
@@ -51,6 +49,13 @@ pub const TANGO_POS: &str = "pose/tango_pos";
 pub const TANGO_ORI: &str = "pose/tango_ori";
 /// Longest run of missing rows bridged by interpolation (s).
 pub const MAX_GAP_S: f64 = 0.1;
+/// The split lists, in `<root>/lists/`.
+const LISTS: [(Split, &str); 4] = [
+    (Split::Train, "list_train.txt"),
+    (Split::Val, "list_val.txt"),
+    (Split::TestSeen, "list_test_seen.txt"),
+    (Split::TestUnseen, "list_test_unseen.txt"),
+];
 
 /// The calibration and metadata of `info.json`.
 #[derive(Debug, Clone, PartialEq)]
@@ -170,16 +175,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let rows: Vec<usize> = (info.start_frame..n).collect();
     let t: Vec<f64> = rows.iter().map(|&i| time.row(i)[0]).collect();
     let flags: Vec<bool> = rows.iter().map(|&i| complete[i]).collect();
-    let mut repairs = Vec::new();
-    let stream = Stream::new(
-        &h5,
-        &t,
-        &rows,
-        RowNames::Rows,
-        &flags,
-        MAX_GAP_S,
-        &mut repairs,
-    )?;
+    let stream = Stream::new(&h5, &t, &rows, RowNames::Rows, &flags, MAX_GAP_S)?;
     let kept: Vec<usize> = stream.kept.iter().map(|&k| rows[k]).collect();
 
     let gyro: Vec<_> = kept
@@ -204,28 +200,20 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         tango_ori.quat(&h5, i)?;
     }
 
-    let (t100, [specific_force, gyro]) = stream.imu_at_recording_rate([&force, &gyro])?;
-    let game_rv100 = stream.orientations_at(&rv, &t100)?;
+    let imu = stream.device_imu(&force, &gyro)?;
+    let game_rv100 = stream.orientations_at(&rv, &imu.t)?;
     let orientation = align_heading(&game_rv100, &init_rotor);
-    let position = stream.positions_at(&pos, &t100)?;
+    let position = stream.positions_at(&pos, &imu.t)?;
     let ground_truth =
-        GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(&h5)?;
-    Recording::from_device_frame(
-        t100,
-        specific_force,
-        gyro,
+        GroundTruth::from_poses(&imu.t, position, orientation.clone()).in_file(&h5)?;
+    stream.recording(
+        imu,
         orientation,
         OrientationSource::Device,
         Some(ground_truth),
         metadata(&dir, info.device),
-        Provenance {
-            files: vec![h5.clone(), info_path],
-            native_rate_hz: stream.measured_hz,
-            calibration: Calibration::from_dataset(),
-            repairs,
-        },
+        vec![h5, info_path],
     )
-    .in_file(&h5)
 }
 
 /// One HDF5 dataset of `width` values per row, row-major.
@@ -332,19 +320,7 @@ fn metadata(dir: &Path, device: Option<String>) -> Metadata {
 /// RoNIN's split list `<root>/lists/list_{train,val,test_seen,test_unseen}.txt`; a name is the
 /// folder `<root>/Data/<name>`.
 pub fn split_list(root: &Path, split: Split) -> Result<SplitList> {
-    let file = match split {
-        Split::Train => "list_train.txt",
-        Split::Val => "list_val.txt",
-        Split::TestSeen => "list_test_seen.txt",
-        Split::TestUnseen => "list_test_unseen.txt",
-        Split::Test => {
-            return Err(no_such_split(
-                "RoNIN",
-                split,
-                &[Split::Train, Split::Val, Split::TestSeen, Split::TestUnseen],
-            ))
-        }
-    };
+    let file = list_file("RoNIN", split, &LISTS)?;
     read_list(
         &root.join("lists").join(file),
         |name| vec![root.join("Data").join(name)],

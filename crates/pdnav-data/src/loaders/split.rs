@@ -132,8 +132,31 @@ pub fn split_list(format: Format, root: &Path, split: Split) -> Result<SplitList
     }
 }
 
+/// The list files of RIDI and TLIO, in the dataset root.
+pub(crate) const TRAIN_VAL_TEST_LISTS: [(Split, &str); 3] = [
+    (Split::Train, "train_list.txt"),
+    (Split::Val, "val_list.txt"),
+    (Split::Test, "test_list.txt"),
+];
+
+/// The file of `split` among a dataset's `lists` (each split with its list file), or an error
+/// naming the splits the dataset has.
+pub(crate) fn list_file(
+    dataset: &str,
+    split: Split,
+    lists: &[(Split, &'static str)],
+) -> Result<&'static str> {
+    match lists.iter().find(|(s, _)| *s == split) {
+        Some((_, file)) => Ok(file),
+        None => {
+            let has: Vec<Split> = lists.iter().map(|(s, _)| *s).collect();
+            Err(no_such_split(dataset, split, &has))
+        }
+    }
+}
+
 /// The error for a split a dataset does not have.
-pub(crate) fn no_such_split(dataset: &str, split: Split, has: &[Split]) -> Error {
+fn no_such_split(dataset: &str, split: Split, has: &[Split]) -> Error {
     let names: Vec<_> = has.iter().map(|s| s.name()).collect();
     Error::Unsupported(format!(
         "{dataset} has no {split} split (it has {})",

@@ -7,7 +7,8 @@
 //! [`super::rate::to_recording_rate`] (exact grid at a multiple of 100 Hz, then the anti-alias
 //! decimation); positions are interpolated linearly and orientations by slerp at the 100 Hz times.
 //! A rate that is not a multiple of 100 Hz (phone logs at 50, 150 or 420 Hz) is first
-//! interpolated onto the next multiple above it.
+//! interpolated onto the next multiple above it. [`Stream::recording`] makes the [`Recording`],
+//! with the provenance every synchronised loader records.
 
 use std::path::{Path, PathBuf};
 
@@ -16,8 +17,12 @@ use pdnav_core::signal::{resample_linear, resample_slerp};
 
 use super::rate::{check_gaps, check_increasing, median_interval, nominal_rate, to_recording_rate};
 use super::repair::record;
+use super::table::Table;
 use crate::error::InFile;
-use crate::recording::{Repair, RepairKind, RECORDING_RATE_HZ};
+use crate::recording::{
+    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording, Repair,
+    RepairKind, RECORDING_RATE_HZ,
+};
 use crate::{Error, Result};
 
 /// One vector per sample.
@@ -46,12 +51,23 @@ pub(crate) struct Stream {
     pub factor: usize,
     /// The rate measured from the timestamps (Hz).
     pub measured_hz: f64,
+    /// The rows dropped and the gaps bridged.
+    pub repairs: Vec<Repair>,
+}
+
+/// A stream's IMU at the recording rate, in the device frame.
+#[derive(Debug, Clone)]
+pub(crate) struct Imu {
+    /// The 100 Hz times (s).
+    pub t: Vec<f64>,
+    pub specific_force: Series,
+    pub gyro: Series,
 }
 
 impl Stream {
     /// Keeps the `complete` rows of `file`, whose times are `t` (s) and whose names in messages
     /// are `names[i]`; checks that times increase, measures the rate, and errors at a gap longer
-    /// than `max_gap_s`. Dropped rows and bridged gaps are appended to `repairs`.
+    /// than `max_gap_s`. Dropped rows and bridged gaps are recorded in [`Stream::repairs`].
     pub fn new(
         file: &Path,
         t: &[f64],
@@ -59,7 +75,6 @@ impl Stream {
         naming: RowNames,
         complete: &[bool],
         max_gap_s: f64,
-        repairs: &mut Vec<Repair>,
     ) -> Result<Stream> {
         let named = |e: Error| rename(e, naming);
         if let Some(i) = t.iter().position(|v| !v.is_finite()) {
@@ -70,7 +85,9 @@ impl Stream {
             )));
         }
         let missing: Vec<bool> = complete.iter().map(|c| !c).collect();
-        repairs.extend(record(RepairKind::MissingValues, file, &missing));
+        let mut repairs: Vec<Repair> = record(RepairKind::MissingValues, file, &missing)
+            .into_iter()
+            .collect();
         let kept: Vec<usize> = (0..t.len()).filter(|&i| complete[i]).collect();
         if kept.len() < 2 {
             return Err(Error::file(
@@ -97,7 +114,20 @@ impl Stream {
             grid_hz,
             factor,
             measured_hz,
+            repairs,
         })
+    }
+
+    /// The rows of a text table, at times `t` (s, one per row), named by their lines.
+    pub fn from_table(table: &Table, t: &[f64], max_gap_s: f64) -> Result<Stream> {
+        Stream::new(
+            &table.path,
+            t,
+            &table.lines,
+            RowNames::Lines,
+            &table.complete,
+            max_gap_s,
+        )
     }
 
     /// IMU series (one value per kept row) at 100 Hz, behind the anti-alias filter; returns the
@@ -109,6 +139,21 @@ impl Stream {
         let (t, out) = to_recording_rate(&self.file, &self.t, &series, self.grid_hz, self.factor)?;
         let mut out = out.into_iter();
         Ok((t, std::array::from_fn(|_| out.next().unwrap_or_default())))
+    }
+
+    /// Device-frame specific force and gyro (one value per kept row) at 100 Hz, behind the
+    /// anti-alias filter.
+    pub fn device_imu(
+        &self,
+        specific_force: &[Vector3<f64>],
+        gyro: &[Vector3<f64>],
+    ) -> Result<Imu> {
+        let (t, [specific_force, gyro]) = self.imu_at_recording_rate([specific_force, gyro])?;
+        Ok(Imu {
+            t,
+            specific_force,
+            gyro,
+        })
     }
 
     /// Positions (one per kept row) interpolated linearly at times `t`.
@@ -123,6 +168,36 @@ impl Stream {
         t: &[f64],
     ) -> Result<Vec<UnitQuaternion<f64>>> {
         resample_slerp(&self.t, q, t).in_file(&self.file)
+    }
+
+    /// The recording of `imu` turned into the world by `orientation` (at the 100 Hz times);
+    /// its provenance is `files` (read to make it), the measured rate, the dataset's own
+    /// calibration and this stream's repairs. Errors name the stream's file.
+    pub fn recording(
+        self,
+        imu: Imu,
+        orientation: Vec<UnitQuaternion<f64>>,
+        source: OrientationSource,
+        ground_truth: Option<GroundTruth>,
+        metadata: Metadata,
+        files: Vec<PathBuf>,
+    ) -> Result<Recording> {
+        Recording::from_device_frame(
+            imu.t,
+            imu.specific_force,
+            imu.gyro,
+            orientation,
+            source,
+            ground_truth,
+            metadata,
+            Provenance {
+                files,
+                native_rate_hz: self.measured_hz,
+                calibration: Calibration::from_dataset(),
+                repairs: self.repairs,
+            },
+        )
+        .in_file(&self.file)
     }
 }
 
@@ -150,6 +225,17 @@ mod tests {
         (0..n).map(|i| 10.0 + i as f64 / rate).collect()
     }
 
+    /// The stream of `file`, bridging gaps up to 0.1 s.
+    fn stream(
+        file: &str,
+        t: &[f64],
+        names: &[usize],
+        naming: RowNames,
+        complete: &[bool],
+    ) -> Result<Stream> {
+        Stream::new(Path::new(file), t, names, naming, complete, 0.1)
+    }
+
     #[test]
     fn drops_incomplete_rows_and_reports_them() {
         let t = times(400, 200.0);
@@ -157,19 +243,9 @@ mod tests {
         let mut complete = vec![true; 400];
         complete[100] = false;
         complete[101] = false;
-        let mut repairs = Vec::new();
-        let s = Stream::new(
-            Path::new("a.npy"),
-            &t,
-            &rows,
-            RowNames::Rows,
-            &complete,
-            0.1,
-            &mut repairs,
-        )
-        .unwrap();
+        let s = stream("a.npy", &t, &rows, RowNames::Rows, &complete).unwrap();
         assert_eq!((s.grid_hz, s.factor, s.kept.len()), (200.0, 2, 398));
-        let kinds: Vec<_> = repairs.iter().map(|r| (r.kind, r.samples)).collect();
+        let kinds: Vec<_> = s.repairs.iter().map(|r| (r.kind, r.samples)).collect();
         assert_eq!(
             kinds,
             vec![
@@ -189,16 +265,7 @@ mod tests {
         ] {
             let t = times(300, rate);
             let rows: Vec<usize> = (1..=300).collect();
-            let s = Stream::new(
-                Path::new("p.csv"),
-                &t,
-                &rows,
-                RowNames::Lines,
-                &[true; 300],
-                0.1,
-                &mut Vec::new(),
-            )
-            .unwrap();
+            let s = stream("p.csv", &t, &rows, RowNames::Lines, &[true; 300]).unwrap();
             assert_eq!(s.grid_hz, grid, "{rate}");
             let (t100, x) = s
                 .imu_at_recording_rate([&vec![Vector3::new(1.0, 2.0, 3.0); 300]])
@@ -213,48 +280,24 @@ mod tests {
         let mut t = times(50, 200.0);
         t.swap(10, 11);
         let rows: Vec<usize> = (0..50).collect();
-        let e = Stream::new(
-            Path::new("a.npy"),
-            &t,
-            &rows,
-            RowNames::Rows,
-            &[true; 50],
-            0.1,
-            &mut Vec::new(),
-        )
-        .unwrap_err()
-        .to_string();
+        let e = stream("a.npy", &t, &rows, RowNames::Rows, &[true; 50])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("a.npy: row 11: unsorted") && !e.contains("line"),
             "{e}"
         );
         let lines: Vec<usize> = (2..52).collect();
-        let e = Stream::new(
-            Path::new("d.csv"),
-            &t,
-            &lines,
-            RowNames::Lines,
-            &[true; 50],
-            0.1,
-            &mut Vec::new(),
-        )
-        .unwrap_err()
-        .to_string();
+        let e = stream("d.csv", &t, &lines, RowNames::Lines, &[true; 50])
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("d.csv:13: unsorted"), "{e}");
         let mut complete = vec![true; 50];
         complete[20..45].fill(false);
         let t = times(50, 200.0);
-        let e = Stream::new(
-            Path::new("a.npy"),
-            &t,
-            &rows,
-            RowNames::Rows,
-            &complete,
-            0.1,
-            &mut Vec::new(),
-        )
-        .unwrap_err()
-        .to_string();
+        let e = stream("a.npy", &t, &rows, RowNames::Rows, &complete)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("row 45: gap"), "{e}");
     }
 }

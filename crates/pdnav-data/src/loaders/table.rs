@@ -11,9 +11,13 @@ use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
+use nalgebra::{UnitQuaternion, Vector3};
+use pdnav_core::geometry::{parse_quat, QuatOrder};
+
 use crate::{Error, Result};
 
-/// A table of `columns` numbers per row, row-major.
+/// A table of `columns` numbers per row, row-major: a headerless file's fields, or the selected
+/// columns of a named table ([`super::named_table`]) in selection order.
 #[derive(Debug, Clone)]
 pub(crate) struct Table {
     pub path: PathBuf,
@@ -26,12 +30,72 @@ pub(crate) struct Table {
 }
 
 impl Table {
+    /// A table of `columns` values per row from `path`, with no rows yet.
+    pub(super) fn empty(path: &Path, columns: usize) -> Table {
+        Table {
+            path: path.to_path_buf(),
+            columns,
+            values: Vec::new(),
+            lines: Vec::new(),
+            complete: Vec::new(),
+        }
+    }
+
+    /// Parses `fields` as the row read from `line`; `column(k)` names field `k` in errors.
+    pub(super) fn push_row<'a>(
+        &mut self,
+        line: usize,
+        fields: impl IntoIterator<Item = &'a str>,
+        column: impl Fn(usize) -> String,
+    ) -> Result<()> {
+        let mut complete = true;
+        for (k, field) in fields.into_iter().enumerate() {
+            let value = parse_field(field).map_err(|msg| {
+                Error::parse(&self.path, line, format!("column {}: {msg}", column(k)))
+            })?;
+            complete &= !value.is_nan();
+            self.values.push(value);
+        }
+        self.lines.push(line);
+        self.complete.push(complete);
+        Ok(())
+    }
+
     pub fn rows(&self) -> usize {
         self.lines.len()
     }
 
     pub fn row(&self, i: usize) -> &[f64] {
         &self.values[i * self.columns..(i + 1) * self.columns]
+    }
+
+    /// Value `j` of row `i`.
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.values[i * self.columns + j]
+    }
+
+    /// Column `j` as a vector over the rows.
+    pub fn column(&self, j: usize) -> Vec<f64> {
+        (0..self.rows()).map(|i| self.get(i, j)).collect()
+    }
+
+    /// Values `at..at + 3` of row `i` as a vector.
+    pub fn vec3(&self, i: usize, at: usize) -> Vector3<f64> {
+        Vector3::new(self.get(i, at), self.get(i, at + 1), self.get(i, at + 2))
+    }
+
+    /// Values `at..at + 4` of row `i` as a unit quaternion stored in `order`, or an error naming
+    /// the file, the row's line and `what` (the columns).
+    pub fn quat(
+        &self,
+        i: usize,
+        at: usize,
+        order: QuatOrder,
+        what: &str,
+    ) -> Result<UnitQuaternion<f64>> {
+        let raw = [0, 1, 2, 3].map(|k| self.get(i, at + k));
+        parse_quat(raw, order)
+            .map_err(|e| Error::parse(&self.path, self.lines[i], format!("{what}: {e}")))
     }
 
     /// Keeps the first `n` rows.
@@ -61,13 +125,7 @@ pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
         path: path.to_path_buf(),
         source,
     })?;
-    let mut table = Table {
-        path: path.to_path_buf(),
-        columns,
-        values: Vec::new(),
-        lines: Vec::new(),
-        complete: Vec::new(),
-    };
+    let mut table = Table::empty(path, columns);
     let mut total_lines = 0;
     for (index, line) in BufReader::new(file).lines().enumerate() {
         let line_no = index + 1;
@@ -80,31 +138,21 @@ pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let mut complete = true;
-        let mut count = 0;
-        for field in line.split(',') {
-            count += 1;
-            if count > columns {
-                break;
-            }
-            let value = parse_field(field.trim())
-                .map_err(|msg| Error::parse(path, line_no, format!("column {count}: {msg}")))?;
-            complete &= !value.is_nan();
-            table.values.push(value);
-        }
-        if count != columns {
-            let found = line.split(',').count();
+        // The fields present are parsed first, so a bad value is reported before a bad count.
+        table.push_row(line_no, line.split(',').take(columns).map(str::trim), |k| {
+            (k + 1).to_string()
+        })?;
+        let found = line.split(',').count();
+        if found != columns {
             return Err(Error::parse(
                 path,
                 line_no,
                 format!(
                     "expected {columns} comma-separated columns, found {found}{}",
-                    hint(found, columns)
+                    truncation_hint(found, columns)
                 ),
             ));
         }
-        table.lines.push(line_no);
-        table.complete.push(complete);
     }
     if table.rows() == 0 {
         return Err(Error::file(
@@ -115,7 +163,8 @@ pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
     Ok(table)
 }
 
-fn hint(found: usize, columns: usize) -> &'static str {
+/// What a line with `found` of `columns` fields suggests: a short one, a truncated file.
+pub(super) fn truncation_hint(found: usize, columns: usize) -> &'static str {
     if found < columns {
         " (missing columns, or a truncated file)"
     } else {

@@ -20,13 +20,11 @@ use nalgebra::{UnitQuaternion, Vector3};
 use ndarray::Array2;
 use pdnav_core::geometry::{parse_quat, rotate_series_inverse, QuatOrder};
 
-use super::split::{no_such_split, read_list, Split, SplitList};
-use super::synced::{row_error, RowNames, Stream};
+use super::split::{list_file, read_list, Split, SplitList, TRAIN_VAL_TEST_LISTS};
+use super::synced::{row_error, Imu, RowNames, Stream};
 use super::LoadOptions;
 use crate::error::InFile;
-use crate::recording::{
-    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording,
-};
+use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording};
 use crate::{Error, Result};
 
 /// The data file of a sequence.
@@ -75,16 +73,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         .map(|i| row(i).iter().all(|v| v.is_finite()))
         .collect();
     let names: Vec<usize> = (0..rows).collect();
-    let mut repairs = Vec::new();
-    let stream = Stream::new(
-        &npy,
-        &t,
-        &names,
-        RowNames::Rows,
-        &complete,
-        MAX_GAP_S,
-        &mut repairs,
-    )?;
+    let stream = Stream::new(&npy, &t, &names, RowNames::Rows, &complete, MAX_GAP_S)?;
 
     let vectors = |at: usize| -> Vec<Vector3<f64>> {
         stream
@@ -109,26 +98,21 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         stream.imu_at_recording_rate([&vectors(ACC), &vectors(GYR)])?;
     let orientation = stream.orientations_at(&q, &t100)?;
     let position = stream.positions_at(&vectors(POS), &t100)?;
-    let specific_force = rotate_series_inverse(&orientation, &acc_world).in_file(&npy)?;
-    let gyro = rotate_series_inverse(&orientation, &gyr_world).in_file(&npy)?;
+    let imu = Imu {
+        specific_force: rotate_series_inverse(&orientation, &acc_world).in_file(&npy)?,
+        gyro: rotate_series_inverse(&orientation, &gyr_world).in_file(&npy)?,
+        t: t100,
+    };
     let ground_truth =
-        GroundTruth::from_poses(&t100, position, orientation.clone()).in_file(&npy)?;
-    Recording::from_device_frame(
-        t100,
-        specific_force,
-        gyro,
+        GroundTruth::from_poses(&imu.t, position, orientation.clone()).in_file(&npy)?;
+    stream.recording(
+        imu,
         orientation,
         OrientationSource::GroundTruth,
         Some(ground_truth),
         metadata(&dir),
-        Provenance {
-            files: vec![npy.clone(), description],
-            native_rate_hz: stream.measured_hz,
-            calibration: Calibration::from_dataset(),
-            repairs,
-        },
+        vec![npy, description],
     )
-    .in_file(&npy)
 }
 
 /// The N × 17 float64 array, or an error naming the file.
@@ -190,18 +174,7 @@ fn metadata(dir: &Path) -> Metadata {
 /// TLIO's split list `<root>/{train,val,test}_list.txt` (root = `tlio_golden/`); a name is the
 /// folder `<root>/<name>`.
 pub fn split_list(root: &Path, split: Split) -> Result<SplitList> {
-    let file = match split {
-        Split::Train => "train_list.txt",
-        Split::Val => "val_list.txt",
-        Split::Test => "test_list.txt",
-        Split::TestSeen | Split::TestUnseen => {
-            return Err(no_such_split(
-                "TLIO",
-                split,
-                &[Split::Train, Split::Val, Split::Test],
-            ))
-        }
-    };
+    let file = list_file("TLIO", split, &TRAIN_VAL_TEST_LISTS)?;
     read_list(
         &root.join(file),
         |name| vec![root.join(name)],

@@ -14,9 +14,9 @@ pub const AXES: usize = 3;
 
 /// A window of a recording: `x` is the network's input, `y` its target.
 ///
-/// Both are `(CHANNELS, length)` row-major f32 in the world frame: `x` holds specific force
-/// xyz (m/s², gravity kept) then angular rate xyz (rad/s); `y` holds velocity xyz (m/s) then
-/// angular velocity xyz (rad/s). Channel `c` occupies `c * length .. (c + 1) * length`.
+/// Both are `(CHANNELS, length)` row-major f32 in the world frame of the input (see
+/// [`Recording::labels_in_input_frame`]): `x` holds specific force xyz (m/s², gravity kept) then
+/// angular rate xyz (rad/s); `y` holds velocity xyz (m/s) then angular velocity xyz (rad/s). Channel `c` occupies `c * length .. (c + 1) * length`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Window {
     /// The caller's index of the recording the window comes from (groups windows for stitching).
@@ -43,6 +43,7 @@ impl Window {
     ) -> Result<Vec<Window>> {
         recording.validate()?;
         let metadata = Arc::new(recording.metadata.clone());
+        let labels = recording.labels_in_input_frame();
         let tiles = config.tiles(recording.len()).map_err(|e| {
             crate::Error::invalid(format!("recording {}: {e}", recording.metadata.sequence))
         })?;
@@ -59,10 +60,10 @@ impl Window {
                         &recording.specific_force_world[range.clone()],
                         &recording.angular_rate_world[range.clone()],
                     ),
-                    y: recording.ground_truth.as_ref().map(|gt| {
+                    y: labels.as_ref().map(|l| {
                         channels(
-                            &gt.velocity[range.clone()],
-                            &gt.angular_velocity[range.clone()],
+                            &l.velocity[range.clone()],
+                            &l.angular_velocity[range.clone()],
                         )
                     }),
                     metadata: Arc::clone(&metadata),

@@ -198,10 +198,9 @@ impl PedestrianDiffusion {
         steps: usize,
         seed: u64,
     ) -> Result<Tensor<3>> {
-        let model = self.valid();
         let imu = imu.without_autodiff();
-        let text = model.text_context(prompts, &imu.device())?;
-        model.sample(imu, text, steps, seed)
+        let text = self.valid().text_context(prompts, &imu.device())?;
+        self.predict_with_context(imu, text, steps, seed)
     }
 
     /// [`predict`](Self::predict) with a text context computed beforehand, (B or 1, 77, D): e.g.
@@ -213,8 +212,36 @@ impl PedestrianDiffusion {
         steps: usize,
         seed: u64,
     ) -> Result<Tensor<3>> {
-        self.valid()
-            .sample(imu.without_autodiff(), text.without_autodiff(), steps, seed)
+        if !(1..=MAX_INFERENCE_STEPS).contains(&steps) {
+            return Err(Error::invalid(format!(
+                "inference needs 1 to {MAX_INFERENCE_STEPS} steps, got {steps}"
+            )));
+        }
+        let model = self.valid();
+        let imu = imu.without_autodiff();
+        let batch = check_window("IMU window", &imu)?;
+        let device = imu.device();
+        let mut rng = StdRng::seed_from_u64(seed);
+        let x_start = initial_noise(&mut rng, batch, &device);
+        let x = model.codec.imu_spectrum(imu)?;
+        let context =
+            conditioning_context(model.latent(x.clone(), &mut rng)?, text.without_autodiff())?;
+        let x0 = match model.settings.objective {
+            Objective::Regression => {
+                let zeros = x.zeros_like();
+                model.x0(zeros, x, &[REGRESSION_TIMESTEP], context)?
+            }
+            Objective::Diffusion { .. } => {
+                let mut run = model.settings.solver.start::<5>(steps)?;
+                let mut y = x_start;
+                while let Some(t) = run.timestep() {
+                    let x0 = model.x0(y.clone(), x.clone(), &[t], context.clone())?;
+                    y = run.step(x0, y)?;
+                }
+                y
+            }
+        };
+        model.codec.target_time(x0)
     }
 
     /// The text context (B, 77, D) of one prompt per window (or one prompt for all, (1, 77, D)).
@@ -269,43 +296,6 @@ impl PedestrianDiffusion {
     /// the first draw of a `StdRng` seeded with `seed` (a sampled latent's ε comes after it).
     pub fn initial_noise(batch: usize, seed: u64, device: &Device) -> Tensor<5> {
         initial_noise(&mut StdRng::seed_from_u64(seed), batch, device)
-    }
-
-    /// The sampling loop on an evaluation-mode model.
-    fn sample(
-        &self,
-        imu: Tensor<3>,
-        text: Tensor<3>,
-        steps: usize,
-        seed: u64,
-    ) -> Result<Tensor<3>> {
-        if !(1..=MAX_INFERENCE_STEPS).contains(&steps) {
-            return Err(Error::invalid(format!(
-                "inference needs 1 to {MAX_INFERENCE_STEPS} steps, got {steps}"
-            )));
-        }
-        let batch = check_window("IMU window", &imu)?;
-        let device = imu.device();
-        let mut rng = StdRng::seed_from_u64(seed);
-        let x_start = initial_noise(&mut rng, batch, &device);
-        let x = self.codec.imu_spectrum(imu)?;
-        let context = conditioning_context(self.latent(x.clone(), &mut rng)?, text)?;
-        let x0 = match self.settings.objective {
-            Objective::Regression => {
-                let zeros = x.zeros_like();
-                self.x0(zeros, x, &[REGRESSION_TIMESTEP], context)?
-            }
-            Objective::Diffusion { .. } => {
-                let mut run = self.settings.solver.start::<5>(steps)?;
-                let mut y = x_start;
-                while let Some(t) = run.timestep() {
-                    let x0 = self.x0(y.clone(), x.clone(), &[t], context.clone())?;
-                    y = run.step(x0, y)?;
-                }
-                y
-            }
-        };
-        self.codec.target_time(x0)
     }
 
     /// One UNet pass: the noisy target spectrum and the IMU spectrum (B, 6, 16, 8, 2) at

@@ -13,7 +13,7 @@ use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::tokenizer::{CONTEXT_LENGTH, VOCAB_SIZE};
-use super::weights::{WeightBytes, Weights};
+use crate::safetensors_file::{SafetensorsBytes, SafetensorsFile};
 
 /// Prefix of the text tower in `CLIPModel` checkpoints such as `openai/clip-vit-base-patch32`.
 pub const CLIP_TEXT_PREFIX: &str = "text_model.";
@@ -148,7 +148,7 @@ impl ClipTextConfig {
     /// name the file and the tensor.
     pub fn load(&self, path: &Path, device: &Device) -> Result<ClipTextTransformer> {
         self.validate()?;
-        let bytes = WeightBytes::read(path)?;
+        let bytes = SafetensorsBytes::read(path)?;
         let weights = bytes.parse()?;
         let token_name = "embeddings.token_embedding.weight";
         let prefix = if weights.contains(&format!("{CLIP_TEXT_PREFIX}{token_name}")) {
@@ -188,7 +188,7 @@ impl ClipTextConfig {
 
 /// Reads each module of the transformer under its Hugging Face name.
 struct Loader<'a> {
-    weights: &'a Weights<'a>,
+    weights: &'a SafetensorsFile<'a>,
     prefix: &'a str,
     device: &'a Device,
     config: &'a ClipTextConfig,

@@ -6,7 +6,6 @@ mod embedded;
 mod encoder;
 mod tokenizer;
 mod unknown;
-mod weights;
 
 pub use clip::{ClipActivation, ClipTextConfig, ClipTextTransformer, CLIP_TEXT_PREFIX};
 pub use context::conditioning_context;

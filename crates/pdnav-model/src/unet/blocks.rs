@@ -21,6 +21,47 @@ pub(crate) struct Conditioning {
     pub frames: usize,
 }
 
+/// A block's ResNet from `c_in` to `c_out` channels, taking the timestep embedding.
+fn resnet(c_in: usize, c_out: usize, config: &Unet3dConfig, device: &Device) -> ResnetBlock2d {
+    ResnetBlock2d::new(
+        c_in,
+        c_out,
+        config.time_embed_dim(),
+        config.norm_num_groups,
+        config.norm_eps,
+        device,
+    )
+}
+
+/// A block's spatial transformer at `channels`, heads of `attention_head_dim`, cross-attending to
+/// the conditioning tokens.
+fn spatial_transformer(channels: usize, config: &Unet3dConfig, device: &Device) -> Transformer2d {
+    Transformer2d::new(
+        channels,
+        config.attention_head_dim,
+        config.cross_attention_dim,
+        config.norm_num_groups,
+        device,
+    )
+}
+
+/// A block's temporal transformer at `channels`, as many heads of `attention_head_dim` as fill
+/// the width.
+fn temporal_transformer(
+    channels: usize,
+    config: &Unet3dConfig,
+    device: &Device,
+) -> TransformerTemporal {
+    let head_dim = config.attention_head_dim;
+    TransformerTemporal::new(
+        channels,
+        channels / head_dim,
+        head_dim,
+        config.norm_num_groups,
+        device,
+    )
+}
+
 /// `ResNet → temporal conv → spatial transformer → temporal transformer`: one layer of a down or
 /// up block (diffusers keeps the four in parallel lists `resnets`, `temp_convs`, `attentions`,
 /// `temp_attentions`; entry j of each forms layer j).
@@ -34,32 +75,11 @@ pub struct CrossAttnLayer3d {
 
 impl CrossAttnLayer3d {
     fn new(c_in: usize, c_out: usize, config: &Unet3dConfig, device: &Device) -> Self {
-        let groups = config.norm_num_groups;
-        let head_dim = config.attention_head_dim;
         Self {
-            resnet: ResnetBlock2d::new(
-                c_in,
-                c_out,
-                config.time_embed_dim(),
-                groups,
-                config.norm_eps,
-                device,
-            ),
-            temp_conv: TemporalConvLayer::new(c_out, groups, device),
-            attention: Transformer2d::new(
-                c_out,
-                head_dim,
-                config.cross_attention_dim,
-                groups,
-                device,
-            ),
-            temp_attention: TransformerTemporal::new(
-                c_out,
-                c_out / head_dim,
-                head_dim,
-                groups,
-                device,
-            ),
+            resnet: resnet(c_in, c_out, config, device),
+            temp_conv: TemporalConvLayer::new(c_out, config.norm_num_groups, device),
+            attention: spatial_transformer(c_out, config, device),
+            temp_attention: temporal_transformer(c_out, config, device),
         }
     }
 
@@ -185,35 +205,12 @@ pub struct MidBlock3dCrossAttn {
 impl MidBlock3dCrossAttn {
     pub(crate) fn new(channels: usize, config: &Unet3dConfig, device: &Device) -> Self {
         let groups = config.norm_num_groups;
-        let head_dim = config.attention_head_dim;
-        let resnet = || {
-            ResnetBlock2d::new(
-                channels,
-                channels,
-                config.time_embed_dim(),
-                groups,
-                config.norm_eps,
-                device,
-            )
-        };
         Self {
-            resnet_in: resnet(),
+            resnet_in: resnet(channels, channels, config, device),
             temp_conv_in: TemporalConvLayer::new(channels, groups, device),
-            attention: Transformer2d::new(
-                channels,
-                head_dim,
-                config.cross_attention_dim,
-                groups,
-                device,
-            ),
-            temp_attention: TransformerTemporal::new(
-                channels,
-                channels / head_dim,
-                head_dim,
-                groups,
-                device,
-            ),
-            resnet_out: resnet(),
+            attention: spatial_transformer(channels, config, device),
+            temp_attention: temporal_transformer(channels, config, device),
+            resnet_out: resnet(channels, channels, config, device),
             temp_conv_out: TemporalConvLayer::new(channels, groups, device),
         }
     }

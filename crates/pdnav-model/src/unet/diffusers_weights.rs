@@ -8,42 +8,31 @@
 //! fails with the tensor's name and both shapes instead of loading silently wrong.
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use burn::module::Param;
-use burn::nn::conv::{Conv2d, Conv3d};
+use burn::nn::conv::Conv2d;
 use burn::nn::{GroupNorm, LayerNorm, Linear};
 use burn::prelude::*;
-use burn::tensor::{bf16, f16};
-use pdnav_core::{Error, Result};
-use safetensors::{Dtype, SafeTensors};
+use pdnav_core::Result;
 
 use super::attention::{Attention, BasicTransformerBlock, GegluFeedForward};
-use super::blocks::{
-    CrossAttnDownBlock3d, CrossAttnLayer3d, CrossAttnUpBlock3d, MidBlock3dCrossAttn,
-};
+use super::blocks::{CrossAttnLayer3d, MidBlock3dCrossAttn};
 use super::config::Unet3dConfig;
 use super::model::Unet3d;
 use super::resnet::ResnetBlock2d;
 use super::temporal_conv::{TemporalConvLayer, TemporalConvStage};
 use super::transformer_2d::Transformer2d;
 use super::transformer_temporal::TransformerTemporal;
+use crate::safetensors_file::{SafetensorsBytes, SafetensorsFile};
 
 impl Unet3d {
     /// Builds a network of `config` with the weights of the diffusers checkpoint at `path`.
     pub fn load_diffusers(config: &Unet3dConfig, path: &Path, device: &Device) -> Result<Self> {
         config.validate()?;
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let tensors = SafeTensors::deserialize(&bytes).map_err(|e| Error::File {
-            path: path.to_path_buf(),
-            msg: format!("not a safetensors file: {e}"),
-        })?;
+        let bytes = SafetensorsBytes::read(path)?;
         let mut weights = StateDict {
-            path: path.to_path_buf(),
-            tensors,
+            file: bytes.parse()?,
             used: BTreeSet::new(),
             device: device.clone(),
         };
@@ -59,71 +48,31 @@ fn key(prefix: &str, name: impl std::fmt::Display) -> String {
     format!("{prefix}.{name}")
 }
 
+/// The checkpoint's tensors and which of them the model has taken so far.
 struct StateDict<'a> {
-    path: PathBuf,
-    tensors: SafeTensors<'a>,
+    file: SafetensorsFile<'a>,
     used: BTreeSet<String>,
     device: Device,
 }
 
 impl StateDict<'_> {
-    fn error(&self, msg: String) -> Error {
-        Error::File {
-            path: self.path.clone(),
-            msg,
-        }
-    }
-
     /// The tensor `name`, which must have exactly the torch shape `shape`.
     fn tensor<const D: usize>(&mut self, name: &str, shape: [usize; D]) -> Result<Tensor<D>> {
-        let view = self.tensors.tensor(name).map_err(|_| {
-            self.error(format!(
-                "tensor `{name}` is missing (the model expects shape {shape:?})"
-            ))
-        })?;
-        if view.shape() != shape {
-            return Err(self.error(format!(
-                "tensor `{name}` has shape {:?} in the file, the model expects {shape:?}",
-                view.shape()
-            )));
-        }
-        let bytes = view.data();
-        let values: Vec<f32> = match view.dtype() {
-            Dtype::F32 => bytes
-                .chunks_exact(4)
-                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                .collect(),
-            Dtype::F16 => bytes
-                .chunks_exact(2)
-                .map(|b| f16::from_le_bytes([b[0], b[1]]).to_f32())
-                .collect(),
-            Dtype::BF16 => bytes
-                .chunks_exact(2)
-                .map(|b| bf16::from_le_bytes([b[0], b[1]]).to_f32())
-                .collect(),
-            other => {
-                return Err(self.error(format!(
-                    "tensor `{name}` has dtype {other:?}; only F32, F16 and BF16 are supported"
-                )))
-            }
-        };
+        let tensor = self.file.tensor(name, shape, &self.device)?;
         self.used.insert(name.to_string());
-        Ok(Tensor::from_data(
-            TensorData::new(values, shape),
-            &self.device,
-        ))
+        Ok(tensor)
     }
 
     fn check_all_used(&self) -> Result<()> {
         let unused: Vec<&str> = self
-            .tensors
+            .file
             .names()
             .into_iter()
             .filter(|name| !self.used.contains(*name))
             .collect();
         match unused.as_slice() {
             [] => Ok(()),
-            names => Err(self.error(format!(
+            names => Err(self.file.error(format!(
                 "{} tensor(s) that the model does not have (another configuration?), e.g. `{}`",
                 names.len(),
                 names.iter().min().copied().unwrap_or_default()
@@ -145,18 +94,20 @@ impl StateDict<'_> {
         self.bias(prefix, &mut layer.bias)
     }
 
-    fn conv2d(&mut self, prefix: &str, layer: &mut Conv2d) -> Result<()> {
-        layer.weight = Param::from_tensor(
-            self.tensor(&key(prefix, "weight"), layer.weight.lazy_shape().dims())?,
-        );
-        self.bias(prefix, &mut layer.bias)
+    /// A convolution of any rank: torch's `(out, in, k…)` weight is burn's layout.
+    fn conv<const D: usize>(
+        &mut self,
+        prefix: &str,
+        weight: &mut Param<Tensor<D>>,
+        bias: &mut Option<Param<Tensor<1>>>,
+    ) -> Result<()> {
+        *weight =
+            Param::from_tensor(self.tensor(&key(prefix, "weight"), weight.lazy_shape().dims())?);
+        self.bias(prefix, bias)
     }
 
-    fn conv3d(&mut self, prefix: &str, layer: &mut Conv3d) -> Result<()> {
-        layer.weight = Param::from_tensor(
-            self.tensor(&key(prefix, "weight"), layer.weight.lazy_shape().dims())?,
-        );
-        self.bias(prefix, &mut layer.bias)
+    fn conv2d(&mut self, prefix: &str, layer: &mut Conv2d) -> Result<()> {
+        self.conv(prefix, &mut layer.weight, &mut layer.bias)
     }
 
     fn group_norm(&mut self, prefix: &str, norm: &mut GroupNorm) -> Result<()> {
@@ -197,24 +148,30 @@ impl StateDict<'_> {
         self.feed_forward(&key(prefix, "ff"), &mut block.ff)
     }
 
+    /// The parts that diffusers' `Transformer2DModel` and `TransformerTemporalModel` share, under
+    /// the same key names.
+    fn transformer(
+        &mut self,
+        prefix: &str,
+        norm: &mut GroupNorm,
+        proj_in: &mut Linear,
+        block: &mut BasicTransformerBlock,
+        proj_out: &mut Linear,
+    ) -> Result<()> {
+        self.group_norm(&key(prefix, "norm"), norm)?;
+        self.linear(&key(prefix, "proj_in"), proj_in)?;
+        self.transformer_block(&key(prefix, "transformer_blocks.0"), block)?;
+        self.linear(&key(prefix, "proj_out"), proj_out)
+    }
+
     fn transformer_2d(&mut self, prefix: &str, t: &mut Transformer2d) -> Result<()> {
-        self.group_norm(&key(prefix, "norm"), &mut t.norm)?;
-        self.linear(&key(prefix, "proj_in"), &mut t.proj_in)?;
-        self.transformer_block(
-            &key(prefix, "transformer_blocks.0"),
-            &mut t.transformer_block,
-        )?;
-        self.linear(&key(prefix, "proj_out"), &mut t.proj_out)
+        let (norm, proj_in, proj_out) = (&mut t.norm, &mut t.proj_in, &mut t.proj_out);
+        self.transformer(prefix, norm, proj_in, &mut t.transformer_block, proj_out)
     }
 
     fn transformer_temporal(&mut self, prefix: &str, t: &mut TransformerTemporal) -> Result<()> {
-        self.group_norm(&key(prefix, "norm"), &mut t.norm)?;
-        self.linear(&key(prefix, "proj_in"), &mut t.proj_in)?;
-        self.transformer_block(
-            &key(prefix, "transformer_blocks.0"),
-            &mut t.transformer_block,
-        )?;
-        self.linear(&key(prefix, "proj_out"), &mut t.proj_out)
+        let (norm, proj_in, proj_out) = (&mut t.norm, &mut t.proj_in, &mut t.proj_out);
+        self.transformer(prefix, norm, proj_in, &mut t.transformer_block, proj_out)
     }
 
     fn resnet(&mut self, prefix: &str, r: &mut ResnetBlock2d) -> Result<()> {
@@ -233,7 +190,8 @@ impl StateDict<'_> {
     fn temporal_stage(&mut self, prefix: &str, stage: &mut TemporalConvStage) -> Result<()> {
         self.group_norm(&key(prefix, 0), &mut stage.norm)?;
         let conv_index = if stage.dropout.is_some() { 3 } else { 2 };
-        self.conv3d(&key(prefix, conv_index), &mut stage.conv)
+        let conv = &mut stage.conv;
+        self.conv(&key(prefix, conv_index), &mut conv.weight, &mut conv.bias)
     }
 
     fn temporal_conv(&mut self, prefix: &str, t: &mut TemporalConvLayer) -> Result<()> {
@@ -244,44 +202,64 @@ impl StateDict<'_> {
     }
 
     /// Layer `j` of a block: entry `j` of its `resnets`, `temp_convs`, `attentions`,
-    /// `temp_attentions` lists.
-    fn layer(&mut self, prefix: &str, j: usize, layer: &mut CrossAttnLayer3d) -> Result<()> {
-        self.resnet(&format!("{prefix}.resnets.{j}"), &mut layer.resnet)?;
-        self.temporal_conv(&format!("{prefix}.temp_convs.{j}"), &mut layer.temp_conv)?;
-        self.transformer_2d(&format!("{prefix}.attentions.{j}"), &mut layer.attention)?;
-        self.transformer_temporal(
-            &format!("{prefix}.temp_attentions.{j}"),
-            &mut layer.temp_attention,
-        )
+    /// `temp_attentions` lists (the middle block's first four parts are its layer 0).
+    fn layer(
+        &mut self,
+        prefix: &str,
+        j: usize,
+        resnet: &mut ResnetBlock2d,
+        temp_conv: &mut TemporalConvLayer,
+        attention: &mut Transformer2d,
+        temp_attention: &mut TransformerTemporal,
+    ) -> Result<()> {
+        self.resnet(&format!("{prefix}.resnets.{j}"), resnet)?;
+        self.temporal_conv(&format!("{prefix}.temp_convs.{j}"), temp_conv)?;
+        self.transformer_2d(&format!("{prefix}.attentions.{j}"), attention)?;
+        self.transformer_temporal(&format!("{prefix}.temp_attentions.{j}"), temp_attention)
     }
 
-    fn down_block(&mut self, prefix: &str, block: &mut CrossAttnDownBlock3d) -> Result<()> {
-        for (j, layer) in block.layers.iter_mut().enumerate() {
-            self.layer(prefix, j, layer)?;
+    /// A down or up block: its layers, then the resampling conv `{resampler}.0.conv`
+    /// (`downsamplers` or `upsamplers`) where the block has one.
+    fn block(
+        &mut self,
+        prefix: &str,
+        layers: &mut [CrossAttnLayer3d],
+        resampler: Option<(&str, &mut Conv2d)>,
+    ) -> Result<()> {
+        for (j, layer) in layers.iter_mut().enumerate() {
+            let CrossAttnLayer3d {
+                resnet,
+                temp_conv,
+                attention,
+                temp_attention,
+            } = layer;
+            self.layer(prefix, j, resnet, temp_conv, attention, temp_attention)?;
         }
-        if let Some(down) = &mut block.downsampler {
-            self.conv2d(&key(prefix, "downsamplers.0.conv"), &mut down.conv)?;
+        match resampler {
+            Some((name, conv)) => self.conv2d(&format!("{prefix}.{name}.0.conv"), conv),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     fn mid_block(&mut self, prefix: &str, block: &mut MidBlock3dCrossAttn) -> Result<()> {
-        self.resnet(&key(prefix, "resnets.0"), &mut block.resnet_in)?;
-        self.temporal_conv(&key(prefix, "temp_convs.0"), &mut block.temp_conv_in)?;
-        self.transformer_2d(&key(prefix, "attentions.0"), &mut block.attention)?;
-        self.transformer_temporal(&key(prefix, "temp_attentions.0"), &mut block.temp_attention)?;
-        self.resnet(&key(prefix, "resnets.1"), &mut block.resnet_out)?;
-        self.temporal_conv(&key(prefix, "temp_convs.1"), &mut block.temp_conv_out)
-    }
-
-    fn up_block(&mut self, prefix: &str, block: &mut CrossAttnUpBlock3d) -> Result<()> {
-        for (j, layer) in block.layers.iter_mut().enumerate() {
-            self.layer(prefix, j, layer)?;
-        }
-        if let Some(up) = &mut block.upsampler {
-            self.conv2d(&key(prefix, "upsamplers.0.conv"), &mut up.conv)?;
-        }
-        Ok(())
+        let MidBlock3dCrossAttn {
+            resnet_in,
+            temp_conv_in,
+            attention,
+            temp_attention,
+            resnet_out,
+            temp_conv_out,
+        } = block;
+        self.layer(
+            prefix,
+            0,
+            resnet_in,
+            temp_conv_in,
+            attention,
+            temp_attention,
+        )?;
+        self.resnet(&key(prefix, "resnets.1"), resnet_out)?;
+        self.temporal_conv(&key(prefix, "temp_convs.1"), temp_conv_out)
     }
 
     fn unet(&mut self, m: &mut Unet3d) -> Result<()> {
@@ -290,11 +268,19 @@ impl StateDict<'_> {
         self.conv2d("conv_in", &mut m.conv_in)?;
         self.transformer_temporal("transformer_in", &mut m.transformer_in)?;
         for (i, block) in m.down_blocks.iter_mut().enumerate() {
-            self.down_block(&format!("down_blocks.{i}"), block)?;
+            let down = block
+                .downsampler
+                .as_mut()
+                .map(|d| ("downsamplers", &mut d.conv));
+            self.block(&format!("down_blocks.{i}"), &mut block.layers, down)?;
         }
         self.mid_block("mid_block", &mut m.mid_block)?;
         for (i, block) in m.up_blocks.iter_mut().enumerate() {
-            self.up_block(&format!("up_blocks.{i}"), block)?;
+            let up = block
+                .upsampler
+                .as_mut()
+                .map(|u| ("upsamplers", &mut u.conv));
+            self.block(&format!("up_blocks.{i}"), &mut block.layers, up)?;
         }
         self.group_norm("conv_norm_out", &mut m.conv_norm_out)?;
         self.conv2d("conv_out", &mut m.conv_out)

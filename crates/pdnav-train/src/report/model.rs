@@ -79,6 +79,8 @@ pub enum Prompt {
     Known,
     /// Every attribute replaced by the "unknown" token.
     Unknown,
+    /// No model, hence no prompt: the standing-still reference.
+    None,
 }
 
 impl Prompt {
@@ -86,6 +88,7 @@ impl Prompt {
         match self {
             Prompt::Known => "known",
             Prompt::Unknown => "unknown",
+            Prompt::None => "no",
         }
     }
 }

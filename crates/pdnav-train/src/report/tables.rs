@@ -5,7 +5,7 @@
 //! the aggregation, so a table copied out of the report still says what its numbers mean.
 
 use super::aggregate::{DatasetSummary, PoseSummary, Stat, SummarySet};
-use super::model::{EvalReport, MetricSet, ModelRun};
+use super::model::{EvalReport, MetricSet, ModelRun, Prompt};
 
 /// One table: a title, a caption, a header and rows (data or section headings).
 #[derive(Debug, Clone, PartialEq)]
@@ -66,6 +66,7 @@ pub fn protocol_note(report: &EvalReport) -> String {
 
 fn run_name(run: &ModelRun) -> String {
     match run.steps {
+        _ if run.prompt == Prompt::None => run.label.clone(),
         Some(t) => format!("{}, T = {t}, {} prompts", run.label, run.prompt.name()),
         None => format!("{}, {} prompts", run.label, run.prompt.name()),
     }

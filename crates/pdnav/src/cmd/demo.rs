@@ -33,6 +33,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         oxiod: args.data,
         budget_minutes: args.minutes,
         progress: !args.quiet,
+        executable: std::env::current_exe().ok(),
     };
     let r = run_demo(&options).with_context(|| format!("demo in {}", args.out.display()))?;
     println!(

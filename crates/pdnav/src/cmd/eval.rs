@@ -47,6 +47,9 @@ pub struct Args {
     /// Skip the known/unknown prompt ablation.
     #[arg(long)]
     pub no_ablation: bool,
+    /// Skip the standing-still reference (zero velocity from the first ground-truth pose).
+    #[arg(long)]
+    pub no_standing_still: bool,
     /// Skip the latency measurement.
     #[arg(long)]
     pub no_computation: bool,
@@ -110,6 +113,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         extra_max_sequences: args.extra_max_sequences,
         prompt_ablation: !args.no_ablation,
+        standing_still: !args.no_standing_still,
         computation: !args.no_computation,
         seed: args.seed,
         progress: !args.quiet,
@@ -118,8 +122,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (report, files) = run_eval(&models, &data, &options, &args.out).context("evaluating")?;
     for run in &report.runs {
         let p = &run.total.summary_3d.position;
+        let tlr = p.tlr.as_ref().map_or("n/a".to_string(), |t| {
+            format!("{:.3} ± {:.3}", t.mean, t.std)
+        });
         println!(
-            "{}: position ATE {:.3} ± {:.3} m, RTE {:.3} ± {:.3} m over {} sequences ({} protocol)",
+            "{}: position ATE {:.3} ± {:.3} m, RTE {:.3} ± {:.3} m, TLR {tlr} over {} sequences \
+             ({} protocol)",
             run.label,
             p.ate.mean,
             p.ate.std,

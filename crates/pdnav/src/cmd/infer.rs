@@ -72,6 +72,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         r.model_dir.display()
     );
     println!("prompt: {}", r.prompt);
+    if let Some(score) = &r.score {
+        let tlr = score
+            .position_tlr
+            .map_or("n/a".to_string(), |t| format!("{t:.3}"));
+        println!(
+            "against the ground truth (euclidean, no alignment): position ATE {:.3} m, TLR {tlr} \
+             (standing still: ATE {:.3} m)",
+            score.position_ate_m, score.standing_still_ate_m
+        );
+    }
     println!("trajectory: {}", r.tum.display());
     println!("dense velocity / angular velocity: {}", r.csv.display());
     Ok(())

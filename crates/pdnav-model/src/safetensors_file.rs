@@ -1,5 +1,6 @@
-//! A safetensors weight file read with name and shape checks, so that a wrong or truncated file
-//! names the tensor at fault instead of giving silently wrong numbers.
+//! A safetensors weight file read with name, shape and dtype checks, shared by the checkpoint
+//! loaders (CLIP text tower, diffusers UNet), so that a wrong or truncated file names the file and
+//! the tensor at fault instead of giving silently wrong numbers.
 
 use std::path::{Path, PathBuf};
 
@@ -8,13 +9,14 @@ use burn::tensor::{bf16, f16};
 use pdnav_core::{Error, Result};
 use safetensors::{Dtype, SafeTensors};
 
-/// The raw bytes of a safetensors file (parsed by [`Weights::parse`], which borrows them).
-pub(crate) struct WeightBytes {
+/// The raw bytes of a safetensors file (parsed by [`SafetensorsBytes::parse`], which borrows
+/// them).
+pub(crate) struct SafetensorsBytes {
     path: PathBuf,
     bytes: Vec<u8>,
 }
 
-impl WeightBytes {
+impl SafetensorsBytes {
     pub(crate) fn read(path: &Path) -> Result<Self> {
         let bytes = std::fs::read(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
@@ -26,12 +28,12 @@ impl WeightBytes {
         })
     }
 
-    pub(crate) fn parse(&self) -> Result<Weights<'_>> {
+    pub(crate) fn parse(&self) -> Result<SafetensorsFile<'_>> {
         let tensors = SafeTensors::deserialize(&self.bytes).map_err(|e| Error::File {
             path: self.path.clone(),
             msg: format!("not a safetensors file: {e}"),
         })?;
-        Ok(Weights {
+        Ok(SafetensorsFile {
             path: &self.path,
             tensors,
         })
@@ -39,37 +41,44 @@ impl WeightBytes {
 }
 
 /// Parsed tensors of one file; reads convert F32, F16 and BF16 to f32.
-pub(crate) struct Weights<'a> {
+pub(crate) struct SafetensorsFile<'a> {
     path: &'a Path,
     tensors: SafeTensors<'a>,
 }
 
-impl Weights<'_> {
+impl SafetensorsFile<'_> {
     pub(crate) fn contains(&self, name: &str) -> bool {
         self.tensors.tensor(name).is_ok()
     }
 
-    fn error(&self, msg: String) -> Error {
+    /// The names of all tensors in the file.
+    pub(crate) fn names(&self) -> Vec<&str> {
+        self.tensors.names()
+    }
+
+    /// An error about this file.
+    pub(crate) fn error(&self, msg: String) -> Error {
         Error::File {
             path: self.path.to_path_buf(),
             msg,
         }
     }
 
-    /// The tensor `name`, which must have exactly `shape`.
+    /// The tensor `name`, which must have exactly `shape` (the checkpoint's layout).
     pub(crate) fn tensor<const D: usize>(
         &self,
         name: &str,
         shape: [usize; D],
         device: &Device,
     ) -> Result<Tensor<D>> {
-        let view = self
-            .tensors
-            .tensor(name)
-            .map_err(|_| self.error(format!("tensor `{name}` is missing")))?;
+        let view = self.tensors.tensor(name).map_err(|_| {
+            self.error(format!(
+                "tensor `{name}` is missing (the model expects shape {shape:?})"
+            ))
+        })?;
         if view.shape() != shape {
             return Err(self.error(format!(
-                "tensor `{name}` has shape {:?}, the model expects {shape:?}",
+                "tensor `{name}` has shape {:?} in the file, the model expects {shape:?}",
                 view.shape()
             )));
         }
