@@ -32,7 +32,7 @@ use crate::{Error, Result};
 /// The demo's promise on a 2-core machine (release build).
 pub const FULL_BUDGET_MINUTES: f64 = 15.0;
 /// Share of the budget the training stages may take (the rest: data, evaluation, margin).
-const TRAINING_SHARE: f64 = 0.7;
+const TRAINING_SHARE: f64 = 0.5;
 /// Shares of the training time: VAE, PD, regression (the VAE steps are far cheaper).
 const VAE_SHARE: f64 = 0.1;
 const MODEL_SHARE: f64 = 0.45;

@@ -129,11 +129,12 @@ impl Manifest {
         serde_json::from_str(&text).map_err(|e| Error::parse(path, e.line(), e.to_string()))
     }
 
-    /// Writes to a temporary file and renames it, so that a crash never leaves half a manifest.
+    /// Writes to a temporary file of this process and renames it, so that neither a crash nor a
+    /// second process preparing the same data set leaves half a manifest.
     pub fn write(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| Error::file(path, format!("cannot serialise the manifest: {e}")))?;
-        let tmp = path.with_extension("json.partial");
+        let tmp = path.with_extension(format!("json.partial{}", std::process::id()));
         fs::write(&tmp, text + "\n")
             .and_then(|()| fs::rename(&tmp, path))
             .map_err(|source| Error::Io {

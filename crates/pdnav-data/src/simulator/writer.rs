@@ -96,14 +96,23 @@ pub fn write_ridi_csv(path: &Path, seq: &SimulatedSequence) -> Result<u64> {
     Ok(out.bytes)
 }
 
-/// Writes a split list: one sequence name a line.
+/// Writes a split list: one sequence name a line. An identical list is left alone and a new one
+/// replaces the old by renaming, so that processes reading the data set while another prepares it
+/// (the demo's side-by-side trainings) never see a half-written list.
 pub fn write_split_list(path: &Path, names: &[&str]) -> Result<()> {
     let mut text = String::new();
     for n in names {
         text.push_str(n);
         text.push('\n');
     }
-    fs::write(path, text).map_err(io_error(path))
+    if fs::read_to_string(path).is_ok_and(|old| old == text) {
+        return Ok(());
+    }
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".tmp{}", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    fs::write(&tmp, text).map_err(io_error(&tmp))?;
+    fs::rename(&tmp, path).map_err(io_error(path))
 }
 
 struct CountingWriter<W: Write> {
@@ -158,5 +167,26 @@ impl Row {
                 self.double(x)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_lists_are_replaced_whole_and_leave_no_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("train_list.txt");
+        write_split_list(&path, &["a", "b"]).unwrap();
+        write_split_list(&path, &["a", "b"]).unwrap();
+        assert_eq!(fs::read_to_string(&path).unwrap(), "a\nb\n");
+        write_split_list(&path, &["c"]).unwrap();
+        assert_eq!(fs::read_to_string(&path).unwrap(), "c\n");
+        let names: Vec<_> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["train_list.txt"]);
     }
 }
