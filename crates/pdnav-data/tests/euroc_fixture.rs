@@ -9,6 +9,8 @@ use pdnav_data::loaders::euroc;
 use pdnav_data::{LoadOptions, Recording, RepairKind, RECORDING_RATE_HZ};
 use serde_json::Value;
 
+mod fixture_layout;
+
 const IMU: &str = "mav0/imu0/data.csv";
 const GT: &str = "mav0/state_groundtruth_estimate0/data.csv";
 /// Half the anti-alias filter's reach at 200 Hz (41 taps), and some.
@@ -19,7 +21,7 @@ fn fixture_root() -> PathBuf {
 }
 
 fn sequence() -> PathBuf {
-    fixture_root().join("V9_01_synthetic")
+    fixture_layout::euroc_sequence()
 }
 
 fn expected() -> Value {

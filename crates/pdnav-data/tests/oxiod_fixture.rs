@@ -13,12 +13,14 @@ use pdnav_data::{
 };
 use serde_json::Value;
 
+mod fixture_layout;
+
 fn fixture_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/oxiod")
 }
 
 fn imu_path() -> PathBuf {
-    fixture_dir().join("handheld/data1/syn/imu1.csv")
+    fixture_layout::oxiod_imu()
 }
 
 fn expected() -> Value {

@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 use pdnav_core::geometry::{integrate_velocity, Integrator};
 use pdnav_core::io::shared_data::shared_data_or_skip;
 use pdnav_data::loaders::oxiod;
+use pdnav_data::windows::{Window, WindowConfig, WindowFrame};
 use pdnav_data::{CalibrationMethod, LoadOptions, OrientationSource, Recording, RepairKind};
 
 /// The tolerance on each axis of the mean world-frame specific force (m/s²).
@@ -232,4 +233,43 @@ fn device_source_labels_follow_the_drifting_device_heading() {
     }
     // handheld/data1 imu2 and imu4: CoreMotion's heading drifts by 146° and 250° in 4 minutes.
     assert!(drifted >= 2, "{drifted} recordings with a drifted heading");
+}
+
+/// How steady the direction of motion is over the 1-s windows of `rec` in `frame`: the length
+/// of the mean unit vector of the windows' mean horizontal velocity (1 = always the same way),
+/// over windows faster than 0.3 m/s.
+fn direction_steadiness(rec: &Recording, frame: WindowFrame) -> f64 {
+    let mut windows = Window::from_recording(rec, 0, &WindowConfig::test()).unwrap();
+    frame.apply(&mut windows, rec);
+    let mut sum = nalgebra::Vector2::zeros();
+    let mut count = 0;
+    for w in &windows {
+        let mean = |c: usize| f64::from(w.y_channel(c).unwrap().iter().sum::<f32>()) / 100.0;
+        let v = nalgebra::Vector2::new(mean(0), mean(1));
+        if v.norm() > 0.3 {
+            sum += v.normalize();
+            count += 1;
+        }
+    }
+    sum.norm() / count as f64
+}
+
+#[test]
+fn heading_frame_holds_the_direction_of_motion_still() {
+    let Some(root) = shared_data_or_skip("heading_frame_holds_the_direction_of_motion_still")
+    else {
+        return;
+    };
+    for imu in imu_files(&root) {
+        let rec = load(&imu, OrientationSource::Device);
+        let world = direction_steadiness(&rec, WindowFrame::World);
+        let heading = direction_steadiness(&rec, WindowFrame::Heading);
+        eprintln!(
+            "{}: direction steadiness world {world:.3}, heading {heading:.3}",
+            rec.metadata.sequence
+        );
+        // The walks loop around the Vicon room; the phone faces the way it goes.
+        assert!(world < 0.3, "{}: {world}", rec.metadata.sequence);
+        assert!(heading > 0.9, "{}: {heading}", rec.metadata.sequence);
+    }
 }

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use pdnav_data::prompt::{PromptTemplate, VariantWeighting};
-use pdnav_data::windows::{TRAIN_STRIDE, WINDOW_LENGTH};
+use pdnav_data::windows::{WindowFrame, TRAIN_STRIDE, WINDOW_LENGTH};
 use pdnav_data::OrientationSource;
 use serde::{Deserialize, Serialize};
 
@@ -104,6 +104,10 @@ pub struct DataConfig {
     /// The paper's random yaw ("North-East rotation") augmentation of training windows.
     #[serde(default = "yes")]
     pub yaw_augmentation: bool,
+    /// The frame of the windows: the paper's world frame, or the device's heading frame
+    /// (`pdnav_data::windows::WindowFrame`; needs `yaw_augmentation = false`).
+    #[serde(default)]
+    pub frame: WindowFrame,
     /// The spectra's standardisation divisors: the paper's constants or this training set's.
     #[serde(default)]
     pub standardization: StandardizationChoice,
@@ -139,6 +143,7 @@ impl DataConfig {
             window: default_window(),
             stride: default_stride(),
             yaw_augmentation: true,
+            frame: WindowFrame::World,
             standardization: StandardizationChoice::default(),
             prompt_template: PromptTemplate::default(),
             prompt_weighting: VariantWeighting::default(),
@@ -157,6 +162,12 @@ impl DataConfig {
                 "[data] window = {}: the network's spectra are built for {WINDOW_LENGTH}-sample windows",
                 self.window
             )));
+        }
+        if self.frame == WindowFrame::Heading && self.yaw_augmentation {
+            return Err(Error::invalid(
+                "[data] frame = \"heading\" with yaw_augmentation = true: the random yaw would undo \
+                 the heading frame; set yaw_augmentation = false",
+            ));
         }
         if self.stride == 0 || self.max_val_windows == 0 {
             return Err(Error::invalid(
@@ -539,6 +550,14 @@ sources = [{ kind = "oxiod", root = "ox" }]
         );
         let warm = MINIMAL.replace("steps = 10", "steps = 10\nwarmup = 1.5");
         assert!(RunConfig::parse(&warm, Path::new("r.toml")).is_err());
+        let heading = MINIMAL.replace("[data]", "[data]\nframe = \"heading\"");
+        let e = RunConfig::parse(&heading, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("yaw_augmentation = false"), "{e}");
+        let heading = heading.replace("[data]", "[data]\nyaw_augmentation = false");
+        let c = RunConfig::parse(&heading, Path::new("r.toml")).unwrap();
+        assert_eq!(c.data.frame, WindowFrame::Heading);
     }
 
     #[test]

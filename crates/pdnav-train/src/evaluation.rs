@@ -608,7 +608,9 @@ fn latent_embedding(
     };
     let mut windows = Vec::new();
     for (i, r) in data.iter().enumerate() {
-        windows.extend(Window::from_recording(&r.recording, i, &config)?);
+        let mut cut = Window::from_recording(&r.recording, i, &config)?;
+        p.frame().apply(&mut cut, &r.recording);
+        windows.extend(cut);
     }
     let keep = EMBEDDED_WINDOWS.min(windows.len());
     if keep < 10 {

@@ -21,7 +21,9 @@ use pdnav_core::geometry::{
 };
 use pdnav_core::trajectory::Trajectory;
 use pdnav_data::prompt::PromptTemplate;
-use pdnav_data::windows::{stitch, Tile, Window, WindowConfig, CHANNELS};
+use pdnav_data::windows::{
+    rotate_triplets, stitch, Tile, Window, WindowConfig, WindowFrame, CHANNELS,
+};
 use pdnav_data::{Format, LoadOptions, OrientationSource, Recording, RECORDING_RATE_HZ};
 use pdnav_model::pedestrian_diffusion::{load_pd, PdConfig, PedestrianDiffusion};
 
@@ -144,6 +146,11 @@ impl Predictor {
             .map_or(PromptTemplate::default(), |i| i.prompt_template)
     }
 
+    /// The frame the model's windows are in (the world frame when not recorded).
+    pub fn frame(&self) -> WindowFrame {
+        self.info.as_ref().map_or(WindowFrame::World, |i| i.frame)
+    }
+
     /// The sentence of `choice` for `recording` (the unknown condition is named, not encoded).
     pub fn prompt_text(&self, recording: &Recording, choice: &PromptChoice) -> String {
         match choice {
@@ -161,7 +168,9 @@ impl Predictor {
     ) -> Result<DensePrediction> {
         let steps = options.steps.unwrap_or(self.config.default_steps);
         let config = WindowConfig::test();
-        let windows = Window::from_recording(recording, 0, &config)?;
+        let mut windows = Window::from_recording(recording, 0, &config)?;
+        let frame = self.frame();
+        frame.apply(&mut windows, recording);
         let tiles: Vec<Tile> = windows.iter().map(Window::tile).collect();
         let prompt = self.prompt_text(recording, &options.prompt);
         let context = match &options.prompt {
@@ -197,10 +206,14 @@ impl Predictor {
             let text = context.clone();
             let seed = options.seed.wrapping_add(k as u64);
             let out = self.model.predict_with_context(imu, text, steps, seed)?;
-            let out: Vec<f32> = out
+            let mut out: Vec<f32> = out
                 .into_data()
                 .try_to_vec::<f32>()
                 .map_err(|e| Error::invalid(format!("reading a prediction: {e:?}")))?;
+            // Back from the window's frame to the world frame.
+            for (w, o) in chunk.iter().zip(out.chunks_exact_mut(CHANNELS * length)) {
+                rotate_triplets(o, length, -frame.yaw(recording, w.start, length));
+            }
             values.extend(out);
         }
         let dense = stitch(&tiles, CHANNELS, length, &values)?;

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use burn::prelude::*;
 use pdnav_data::prompt::PromptTemplate;
-use pdnav_data::windows::CHANNELS;
+use pdnav_data::windows::{WindowFrame, CHANNELS};
 use pdnav_data::OrientationSource;
 use pdnav_model::pedestrian_diffusion::{load_pd, save_pd, PdConfig, PedestrianDiffusion};
 use pdnav_model::vae::VaeEncoder;
@@ -40,6 +40,9 @@ pub struct TrainingInfo {
     pub prompt_template: PromptTemplate,
     /// The distinct profile sentences of the training recordings.
     pub training_prompts: Vec<String>,
+    /// The frame of the windows (world for models trained before it was recorded).
+    #[serde(default)]
+    pub frame: WindowFrame,
 }
 
 impl TrainingInfo {

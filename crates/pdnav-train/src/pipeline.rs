@@ -192,6 +192,7 @@ pub fn training_info(config: &RunConfig, data: &PreparedData) -> TrainingInfo {
             config.data.prompt_template,
             ProfileSet::Recorded,
         ),
+        frame: config.data.frame,
     }
 }
 

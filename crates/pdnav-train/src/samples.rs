@@ -100,7 +100,9 @@ impl TrainingSet {
                     r.path.display()
                 )));
             }
-            windows.extend(Window::from_recording(&r.recording, i, &config)?);
+            let mut cut = Window::from_recording(&r.recording, i, &config)?;
+            data.frame.apply(&mut cut, &r.recording);
+            windows.extend(cut);
             prompts.push(TrainingPrompts::from_metadata(
                 &r.recording.metadata,
                 data.prompt_template,
@@ -199,7 +201,9 @@ impl ValidationSet {
                     r.path.display()
                 )));
             }
-            all.extend(Window::from_recording(&r.recording, i, &config)?);
+            let mut cut = Window::from_recording(&r.recording, i, &config)?;
+            data.frame.apply(&mut cut, &r.recording);
+            all.extend(cut);
         }
         let keep = data.max_val_windows.min(all.len());
         let windows: Vec<Window> = (0..keep)

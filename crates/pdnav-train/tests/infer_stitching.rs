@@ -3,31 +3,30 @@
 //! end-aligned window. The regression objective makes the prediction independent of the noise
 //! seed, so single windows can be compared with the batched run.
 
+use std::path::Path;
+
 use burn::prelude::*;
+use pdnav_data::prompt::PromptTemplate;
 use pdnav_data::simulator::{simulate_dataset, SimulationConfig};
-use pdnav_data::windows::{Window, WindowConfig, CHANNELS};
+use pdnav_data::windows::{
+    rotate_triplets, rotate_yaw, Window, WindowConfig, WindowFrame, CHANNELS,
+};
+use pdnav_data::Recording;
 use pdnav_model::pedestrian_diffusion::{save_pd, PdConfig, PedestrianDiffusion};
-use pdnav_train::inference::{integrate, InferOptions, Predictor};
+use pdnav_train::inference::{integrate, DensePrediction, InferOptions, Predictor, PromptChoice};
+use pdnav_train::pd_task::{TrainingInfo, TRAINING_INFO_FILE};
 
-#[test]
-fn stitched_prediction_covers_every_sample_in_order() {
-    let d = tempfile::tempdir().unwrap();
-    let cfg = PdConfig::tiny().regression();
-    let device = Device::flex();
-    let model = PedestrianDiffusion::new(&cfg, &device).unwrap();
-    save_pd(&d.path().join("model"), &model, &cfg).unwrap();
-    let predictor = Predictor::load(&d.path().join("model")).unwrap();
-
+/// A simulated recording cut to `n` samples (1234 leaves a partial last window).
+fn recording(dir: &Path) -> Recording {
     let sim = SimulationConfig {
         minutes: 0.5,
         sequence_minutes: 0.5,
         ..SimulationConfig::default()
     };
-    let report = simulate_dataset(&sim, &d.path().join("sim"), &mut |_| {}).unwrap();
+    let report = simulate_dataset(&sim, &dir.join("sim"), &mut |_| {}).unwrap();
     let name = &report.manifest.sequences[0].spec.name;
-    let path = pdnav_data::simulator::writer::sequence_dir(&d.path().join("sim"), name);
+    let path = pdnav_data::simulator::writer::sequence_dir(&dir.join("sim"), name);
     let mut recording = pdnav_train::inference::load_recording(&path, None, None).unwrap();
-    // Cut to a length that leaves a partial last window.
     let n = 1234.min(recording.len() - 1);
     assert!(n % 100 != 0);
     recording.t.truncate(n);
@@ -42,26 +41,60 @@ fn stitched_prediction_covers_every_sample_in_order() {
         gt.velocity.truncate(n);
         gt.angular_velocity.truncate(n);
     }
+    recording
+}
 
-    let options = InferOptions {
-        batch: 4,
-        ..InferOptions::default()
+/// A tiny regression model with random weights saved in `folder`.
+fn save_model(folder: &Path) {
+    let cfg = PdConfig::tiny().regression();
+    let model = PedestrianDiffusion::new(&cfg, &Device::flex()).unwrap();
+    save_pd(folder, &model, &cfg).unwrap();
+}
+
+/// The model in `folder`, recorded as trained on windows in `frame`.
+fn predictor(folder: &Path, frame: WindowFrame) -> Predictor {
+    let info = TrainingInfo {
+        datasets: vec!["Simulated".into()],
+        orientation: None,
+        prompt_template: PromptTemplate::default(),
+        training_prompts: Vec::new(),
+        frame,
     };
-    let dense = predictor.predict(&recording, &options).unwrap();
-    assert_eq!(dense.velocity.len(), n);
-    assert_eq!(dense.windows, n.div_ceil(100));
+    std::fs::write(
+        folder.join(TRAINING_INFO_FILE),
+        serde_json::to_string(&info).unwrap(),
+    )
+    .unwrap();
+    Predictor::load(folder).unwrap()
+}
 
-    let windows = Window::from_recording(&recording, 0, &WindowConfig::test()).unwrap();
-    let prompt = vec![predictor.prompt_text(&recording, &options.prompt)];
+/// One window through the network alone: turned into `frame`, predicted, turned back.
+fn predict_window(predictor: &Predictor, recording: &Recording, w: &Window) -> Vec<f32> {
+    let frame = predictor.frame();
+    let yaw = frame.yaw(recording, w.start, w.length);
+    let mut turned = w.clone();
+    rotate_yaw(&mut turned, yaw);
+    let prompt = vec![predictor.prompt_text(recording, &PromptChoice::Recording)];
+    let imu = Tensor::<3>::from_data(
+        TensorData::new(turned.x, [1, CHANNELS, 100]),
+        &Device::flex(),
+    );
+    let mut out: Vec<f32> = predictor
+        .model
+        .predict(imu, &prompt, 1, 0)
+        .unwrap()
+        .into_data()
+        .try_to_vec::<f32>()
+        .unwrap();
+    rotate_triplets(&mut out, 100, -yaw);
+    out
+}
+
+/// The stitched series equals the windows predicted one by one (new samples of each window).
+fn assert_matches_windows(predictor: &Predictor, recording: &Recording, dense: &DensePrediction) {
+    let windows = Window::from_recording(recording, 0, &WindowConfig::test()).unwrap();
     for w in &windows {
-        let imu = Tensor::<3>::from_data(TensorData::new(w.x.clone(), [1, CHANNELS, 100]), &device);
-        let out: Vec<f32> = predictor
-            .model
-            .predict(imu, &prompt, 1, 0)
-            .unwrap()
-            .into_data()
-            .try_to_vec::<f32>()
-            .unwrap();
+        let out = predict_window(predictor, recording, w);
         for k in w.overlap..100 {
             let i = w.start + k;
             for axis in 0..3 {
@@ -79,13 +112,61 @@ fn stitched_prediction_covers_every_sample_in_order() {
         }
     }
     // The last window is end-aligned and only its new samples are used.
+    let n = recording.len();
     let last = windows.last().unwrap();
     assert_eq!(last.start + 100, n);
     assert_eq!(last.overlap, 100 - n % 100);
+}
+
+#[test]
+fn stitched_prediction_covers_every_sample_in_order() {
+    let d = tempfile::tempdir().unwrap();
+    save_model(&d.path().join("model"));
+    let predictor = predictor(&d.path().join("model"), WindowFrame::World);
+    let recording = recording(d.path());
+    let n = recording.len();
+
+    let options = InferOptions {
+        batch: 4,
+        ..InferOptions::default()
+    };
+    let dense = predictor.predict(&recording, &options).unwrap();
+    assert_eq!(dense.velocity.len(), n);
+    assert_eq!(dense.windows, n.div_ceil(100));
+
+    assert_matches_windows(&predictor, &recording, &dense);
 
     let traj = integrate(&dense, &recording).unwrap();
     let gt = recording.ground_truth.as_ref().unwrap();
     assert_eq!(traj.len(), n);
     assert!((traj.p[0] - gt.position[0]).norm() < 1e-12);
     assert!(traj.q.as_ref().unwrap()[0].angle_to(&gt.orientation[0]) < 1e-12);
+}
+
+/// In the heading frame each window is turned by the device's heading before the network and
+/// its prediction turned back: the stitched series equals that, and differs from the same
+/// weights run in the world frame (the simulated device turns while walking).
+#[test]
+fn heading_frame_predictions_are_turned_back_to_the_world_frame() {
+    let d = tempfile::tempdir().unwrap();
+    let recording = recording(d.path());
+    let options = InferOptions::default();
+    let folder = d.path().join("model");
+    save_model(&folder);
+    let heading = predictor(&folder, WindowFrame::Heading);
+    let dense = heading.predict(&recording, &options).unwrap();
+    assert_matches_windows(&heading, &recording, &dense);
+
+    let world = predictor(&folder, WindowFrame::World);
+    let plain = world.predict(&recording, &options).unwrap();
+    let largest = dense
+        .velocity
+        .iter()
+        .zip(&plain.velocity)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        largest > 1e-3,
+        "heading and world frames agree to {largest}"
+    );
 }

@@ -1,23 +1,22 @@
 //! `pdnav inspect` and `pdnav convert` on pdnav-data's synthetic fixtures (and, where present, the
 //! real OxIOD files).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 use pdnav_core::io::shared_data::shared_data_or_skip;
 use pdnav_core::io::tum::read_tum;
 use serde_json::Value;
 
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../pdnav-data/tests/fixtures")
-}
+#[path = "../../pdnav-data/tests/fixture_layout/mod.rs"]
+mod fixture_layout;
 
 fn oxiod_imu() -> PathBuf {
-    fixtures().join("oxiod/handheld/data1/syn/imu1.csv")
+    fixture_layout::oxiod_imu()
 }
 
 fn euroc_seq() -> PathBuf {
-    fixtures().join("euroc/V9_01_synthetic")
+    fixture_layout::euroc_sequence()
 }
 
 fn pdnav(args: &[&str]) -> Output {

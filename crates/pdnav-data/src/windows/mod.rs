@@ -5,18 +5,21 @@
 //!   the per-window outputs back into one series;
 //! * [`Window`]: world-frame specific force and angular rate (`x`, 6 × 100 f32) and, with
 //!   ground truth, velocity and angular-velocity labels (`y`, 6 × 100 f32);
+//! * [`WindowFrame`]: the world frame (the paper's) or the device's heading frame;
 //! * [`YawAugmentation`]: the random rotation about world z applied to inputs and labels alike;
 //! * [`Standardization`]: the global divisors of the STFT (the paper's, or computed from a
 //!   training set);
 //! * [`Batch`]: windows stacked into flat `(B, 6, 100)` arrays.
 
 mod batch;
+mod frame;
 mod standardization;
 mod tiling;
 mod window;
 mod yaw_augmentation;
 
 pub use batch::Batch;
+pub use frame::{device_heading, rotate_triplets, WindowFrame};
 pub use standardization::{
     Standardization, PAPER_ACC_STD, PAPER_ANG_VEL_STD, PAPER_GYRO_STD, PAPER_STD_SCALING,
     PAPER_VEL_STD,

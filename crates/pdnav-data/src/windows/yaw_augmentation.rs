@@ -12,22 +12,15 @@ use std::f64::consts::TAU;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
-use super::window::{Window, AXES};
+use super::frame::rotate_triplets;
+use super::window::Window;
 
 /// Rotates every xyz triplet of `window` (inputs and labels) by `yaw` radians about world z:
 /// `(x, y, z) -> (x cos ψ − y sin ψ, x sin ψ + y cos ψ, z)`.
 pub fn rotate_yaw(window: &mut Window, yaw: f64) {
-    let (sin, cos) = yaw.sin_cos();
     let length = window.length;
     for data in std::iter::once(&mut window.x).chain(window.y.as_mut()) {
-        for triplet in data.chunks_exact_mut(AXES * length) {
-            let (xs, rest) = triplet.split_at_mut(length);
-            for (x, y) in xs.iter_mut().zip(&mut rest[..length]) {
-                let (x0, y0) = (f64::from(*x), f64::from(*y));
-                *x = (x0 * cos - y0 * sin) as f32;
-                *y = (x0 * sin + y0 * cos) as f32;
-            }
-        }
+        rotate_triplets(data, length, yaw);
     }
 }
 
