@@ -11,6 +11,7 @@ use pdnav_data::windows::{WindowFrame, TRAIN_STRIDE, WINDOW_LENGTH};
 use pdnav_data::OrientationSource;
 use serde::{Deserialize, Serialize};
 
+use crate::grad_clip::ClipScope;
 use crate::{Error, Result};
 
 /// The authors' learning rate.
@@ -50,8 +51,19 @@ impl RunConfig {
 
     /// Parses TOML text (`path` is named in errors only) and checks the values.
     pub fn parse(text: &str, path: &Path) -> Result<RunConfig> {
-        let config: RunConfig =
+        let mut config: RunConfig =
             toml::from_str(text).map_err(|e| Error::config(path, e.to_string()))?;
+        // A `[vae]` table fills its missing keys from `TrainConfig::default()`, whose learning
+        // rate is PD's; the VAE's own default applies unless the table gives one.
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| Error::config(path, e.to_string()))?;
+        let vae_lr_given = table
+            .get("vae")
+            .and_then(|v| v.as_table())
+            .is_some_and(|t| t.contains_key("lr"));
+        if !vae_lr_given {
+            config.vae.lr = TrainConfig::vae().lr;
+        }
         config
             .validate()
             .map_err(|e| Error::config(path, e.to_string()))?;
@@ -305,7 +317,7 @@ pub struct ModelConfig {
     #[serde(default)]
     pub objective: ObjectiveChoice,
     /// A pre-trained VAE (a `pdnav train vae` run folder or checkpoint); else `RUN/vae` if it
-    /// exists, else the encoder is trained from scratch with the rest.
+    /// exists, else the encoder stays frozen at its random initialisation (a warning says so).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vae: Option<PathBuf>,
     /// Values replacing the preset's (the keys of the model's `config.json`, nested tables
@@ -354,8 +366,10 @@ pub struct TrainConfig {
     /// Share of the first stage's steps used for the linear warm-up.
     pub warmup: f64,
     pub weight_decay: f64,
-    /// Largest global gradient norm (0 = no clipping).
+    /// Largest gradient norm (0 = no clipping), of all gradients together unless `clip_scope`
+    /// says otherwise.
     pub clip: f64,
+    pub clip_scope: ClipScope,
     pub seed: u64,
     /// Exponential moving average of the weights (decay per step), validated and saved as best.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -384,6 +398,7 @@ impl Default for TrainConfig {
             warmup: DEFAULT_WARMUP_FRACTION,
             weight_decay: DEFAULT_WEIGHT_DECAY,
             clip: DEFAULT_CLIP_NORM,
+            clip_scope: ClipScope::Global,
             seed: 42,
             ema: None,
             validate_every: 200,
@@ -513,6 +528,14 @@ steps = 10
         assert_eq!(c.train.clip, 1.0);
         assert_eq!(c.vae.lr, 1e-3);
         assert_eq!(c.model.preset, "small");
+        assert_eq!(c.train.clip_scope, ClipScope::Global);
+        // A `[vae]` table without `lr` keeps the VAE's default, not PD's.
+        let vae = format!("{MINIMAL}[vae]\nsteps = 5\n");
+        let c = RunConfig::parse(&vae, Path::new("run.toml")).unwrap();
+        assert_eq!((c.vae.steps, c.vae.lr), (Some(5), 1e-3));
+        let vae = format!("{MINIMAL}[vae]\nlr = 2e-4\nclip_scope = \"parameter\"\n");
+        let c = RunConfig::parse(&vae, Path::new("run.toml")).unwrap();
+        assert_eq!((c.vae.lr, c.vae.clip_scope), (2e-4, ClipScope::Parameter));
     }
 
     #[test]

@@ -350,6 +350,7 @@ pub fn evaluate_models(
                     "window",
                     format!("{WINDOW_LENGTH} samples, test stride {TEST_STRIDE}"),
                 ),
+                ("window frame", first.frame().name().to_string()),
                 ("protocol", options.protocol.name().to_string()),
                 ("alignment", options.alignment.name().to_string()),
                 ("seed", options.seed.to_string()),

@@ -16,6 +16,7 @@ pub mod demo;
 pub mod ema;
 pub mod error;
 pub mod evaluation;
+pub mod grad_clip;
 pub mod inference;
 pub mod interrupt;
 pub mod metrics_log;

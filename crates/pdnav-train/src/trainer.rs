@@ -21,6 +21,7 @@ use crate::checkpoint::{
     write_best, BestRecord, RunDir, TrainState, EMA_DIR, OPTIMIZER_FILE, STATE_FILE, STATE_FORMAT,
 };
 use crate::config::TrainConfig;
+use crate::grad_clip::{clip_global_norm, ClipScope};
 use crate::metrics_log::{MetricsLog, MetricsRecord};
 use crate::samples::{SampleBatch, TrainingSet};
 use crate::schedule::LrSchedule;
@@ -190,7 +191,10 @@ pub fn train<T: Task>(
                 "training loss is {value} at step {step} (lr {lr:.3e}); the last checkpoint is intact"
             )));
         }
-        let grads = GradientsParams::from_grads(loss.total.backward(), &model);
+        let mut grads = GradientsParams::from_grads(loss.total.backward(), &model);
+        if config.clip > 0.0 && config.clip_scope == ClipScope::Global {
+            clip_global_norm(&model, &mut grads, config.clip)?;
+        }
         model = optim.step(lr, model, grads);
         if let (Some(decay), Some(avg)) = (config.ema, average.take()) {
             average = Some(ema::update(avg, &model.valid(), decay));
@@ -315,7 +319,8 @@ pub fn train<T: Task>(
 }
 
 fn optimizer(config: &TrainConfig) -> ModuleOptimizer {
-    let clipping = (config.clip > 0.0).then_some(GradientClippingConfig::Norm(config.clip as f32));
+    let clipping = (config.clip > 0.0 && config.clip_scope == ClipScope::Parameter)
+        .then_some(GradientClippingConfig::Norm(config.clip as f32));
     AdamWConfig::new()
         .with_weight_decay(config.weight_decay as f32)
         .with_grad_clipping(clipping)

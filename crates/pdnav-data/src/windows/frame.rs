@@ -28,6 +28,14 @@ pub enum WindowFrame {
 }
 
 impl WindowFrame {
+    /// The name a configuration file gives it.
+    pub fn name(self) -> &'static str {
+        match self {
+            WindowFrame::World => "world",
+            WindowFrame::Heading => "heading",
+        }
+    }
+
     /// The rotation about world z (rad) that takes the world frame into this frame for the
     /// window of `length` samples starting at `start`.
     pub fn yaw(self, recording: &Recording, start: usize, length: usize) -> f64 {

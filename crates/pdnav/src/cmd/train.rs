@@ -66,6 +66,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     .with_context(|| format!("training into {}", run_dir.display()))?;
     print_report(&report, vae);
+    if report.outcome.interrupted && pdnav_train::interrupt::requested() {
+        // Ctrl-C saved the run; a non-zero status keeps `train vae && train pd` from going on.
+        std::process::exit(130);
+    }
     Ok(())
 }
 
