@@ -45,7 +45,14 @@ impl RunConfig {
     pub fn load(path: &Path) -> Result<RunConfig> {
         let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
         let mut config = RunConfig::parse(&text, path)?;
-        config.resolve_paths(path.parent().unwrap_or(Path::new(".")));
+        // Absolute, so that `--resume` finds the same roots from any working directory and
+        // the run folder's `config.toml` can itself serve as `--config`.
+        let folder = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let base = std::path::absolute(folder).map_err(Error::io(folder))?;
+        config.resolve_paths(&base);
         Ok(config)
     }
 
@@ -598,5 +605,20 @@ sources = [{ kind = "oxiod", root = "ox" }]
             serde_json::from_str(&std::fs::read_to_string(d.path().join("config.json")).unwrap())
                 .unwrap();
         assert_eq!(json, c);
+    }
+
+    #[test]
+    fn loaded_roots_are_absolute_and_the_saved_copy_loads_the_same() {
+        let d = tempfile::tempdir().unwrap();
+        let file = d.path().join("run.toml");
+        std::fs::write(&file, MINIMAL).unwrap();
+        let c = RunConfig::load(&file).unwrap();
+        let root = &c.data.sources[0].root;
+        assert!(root.is_absolute(), "{}", root.display());
+        assert_eq!(root, &std::path::absolute(d.path().join("sim")).unwrap());
+        let run = d.path().join("elsewhere/run");
+        std::fs::create_dir_all(&run).unwrap();
+        c.write_beside(&run).unwrap();
+        assert_eq!(RunConfig::load(&run.join("config.toml")).unwrap(), c);
     }
 }
