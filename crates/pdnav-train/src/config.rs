@@ -127,6 +127,12 @@ pub struct DataConfig {
     /// (`pdnav_data::windows::WindowFrame`; needs `yaw_augmentation = false`).
     #[serde(default)]
     pub frame: WindowFrame,
+    /// How many times each training window at rest (mean label speed below
+    /// `pdnav_data::windows::REST_SPEED_M_S`) enters an epoch. Recordings hold few of them (the
+    /// seconds before and after a walk) and a network that has seen too few keeps predicting
+    /// walking speed while the phone lies still, which integration turns into metres.
+    #[serde(default = "one")]
+    pub rest_repeat: usize,
     /// The spectra's standardisation divisors: the paper's constants or this training set's.
     #[serde(default)]
     pub standardization: StandardizationChoice,
@@ -153,6 +159,9 @@ fn default_max_val_windows() -> usize {
 fn yes() -> bool {
     true
 }
+fn one() -> usize {
+    1
+}
 
 impl DataConfig {
     /// One source, the paper's window settings.
@@ -163,6 +172,7 @@ impl DataConfig {
             stride: default_stride(),
             yaw_augmentation: true,
             frame: WindowFrame::World,
+            rest_repeat: 1,
             standardization: StandardizationChoice::default(),
             prompt_template: PromptTemplate::default(),
             prompt_weighting: VariantWeighting::default(),
@@ -188,9 +198,9 @@ impl DataConfig {
                  the heading frame; set yaw_augmentation = false",
             ));
         }
-        if self.stride == 0 || self.max_val_windows == 0 {
+        if self.stride == 0 || self.max_val_windows == 0 || self.rest_repeat == 0 {
             return Err(Error::invalid(
-                "[data] stride and max_val_windows must be at least 1",
+                "[data] stride, max_val_windows and rest_repeat must be at least 1",
             ));
         }
         for (i, s) in self.sources.iter().enumerate() {

@@ -102,7 +102,10 @@ impl TrainingSet {
             }
             let mut cut = Window::from_recording(&r.recording, i, &config)?;
             data.frame.apply(&mut cut, &r.recording);
-            windows.extend(cut);
+            for w in cut {
+                let copies = if w.is_at_rest() { data.rest_repeat } else { 1 };
+                windows.extend(std::iter::repeat_n(w, copies));
+            }
             prompts.push(TrainingPrompts::from_metadata(
                 &r.recording.metadata,
                 data.prompt_template,
@@ -242,4 +245,44 @@ pub fn test_prompt(metadata: &Metadata, template: PromptTemplate) -> String {
 /// The prompt of an unknown profile (every slot "unknown").
 pub fn unknown_prompt(template: PromptTemplate) -> String {
     Profile::unknown().sentence(template)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{SourceConfig, SourceKind};
+    use nalgebra::Vector3;
+    use pdnav_data::simulator::{simulate_dataset, writer, SimulationConfig};
+
+    #[test]
+    fn windows_at_rest_are_repeated_rest_repeat_times() {
+        let d = tempfile::tempdir().unwrap();
+        let sim = SimulationConfig {
+            minutes: 0.5,
+            sequence_minutes: 0.5,
+            ..SimulationConfig::default()
+        };
+        let report = simulate_dataset(&sim, d.path(), &mut |_| {}).unwrap();
+        let path = writer::sequence_dir(d.path(), &report.manifest.sequences[0].spec.name);
+        let mut recording = crate::inference::load_recording(&path, None, None).unwrap();
+        // The first 3 s at rest: at least the 7 windows that start at 0, 33, ..., 198.
+        let gt = recording.ground_truth.as_mut().unwrap();
+        for v in &mut gt.velocity[..300] {
+            *v = Vector3::zeros();
+        }
+        let recordings = [SourcedRecording {
+            source: 0,
+            dataset: "Simulated".into(),
+            path,
+            recording,
+        }];
+        let mut data =
+            DataConfig::with_sources(vec![SourceConfig::new(SourceKind::Simulator, "sim")]);
+        let once = TrainingSet::new(&recordings, &data).unwrap();
+        let at_rest = once.windows().iter().filter(|w| w.is_at_rest()).count();
+        assert!(at_rest >= 7, "{at_rest} windows at rest");
+        data.rest_repeat = 3;
+        let thrice = TrainingSet::new(&recordings, &data).unwrap();
+        assert_eq!(thrice.len(), once.len() + 2 * at_rest);
+    }
 }

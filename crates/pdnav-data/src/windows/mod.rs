@@ -25,5 +25,5 @@ pub use standardization::{
     PAPER_VEL_STD,
 };
 pub use tiling::{stitch, Tile, Tiling, WindowConfig, TEST_STRIDE, TRAIN_STRIDE, WINDOW_LENGTH};
-pub use window::{Window, AXES, CHANNELS};
+pub use window::{Window, AXES, CHANNELS, REST_SPEED_M_S};
 pub use yaw_augmentation::{rotate_yaw, YawAugmentation};

@@ -11,6 +11,9 @@ use crate::{Metadata, Recording, Result};
 pub const CHANNELS: usize = 6;
 /// Components of one triplet (x, y, z).
 pub const AXES: usize = 3;
+/// Mean label speed below which a window counts as at rest (m/s): a pedestrian's slowest
+/// shuffle is several times faster, the labels' noise at rest several times slower.
+pub const REST_SPEED_M_S: f64 = 0.1;
 
 /// A window of a recording: `x` is the network's input, `y` its target.
 ///
@@ -97,6 +100,25 @@ impl Window {
         Ok(())
     }
 
+    /// Whether the labels say the device is at rest: mean speed below [`REST_SPEED_M_S`]
+    /// (false without labels).
+    pub fn is_at_rest(&self) -> bool {
+        let Some(y) = &self.y else {
+            return false;
+        };
+        let n = self.length;
+        let speed: f64 = (0..n)
+            .map(|k| {
+                (0..AXES)
+                    .map(|a| f64::from(y[a * n + k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .sum::<f64>()
+            / n.max(1) as f64;
+        speed < REST_SPEED_M_S
+    }
+
     /// Input channel `c < CHANNELS` (0-2 specific force xyz, 3-5 angular rate xyz).
     pub fn x_channel(&self, c: usize) -> &[f32] {
         &self.x[c * self.length..(c + 1) * self.length]
@@ -116,4 +138,38 @@ fn channels(first: &[Vector3<f64>], second: &[Vector3<f64>]) -> Vec<f32> {
         .into_iter()
         .flat_map(|series| (0..AXES).flat_map(move |a| series.iter().map(move |v| v[a] as f32)))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 2-sample window whose velocity labels are `v` at both samples.
+    fn window(v: Option<[f32; 3]>) -> Window {
+        Window {
+            sequence: 0,
+            start: 0,
+            overlap: 0,
+            length: 2,
+            x: vec![0.0; CHANNELS * 2],
+            y: v.map(|v| {
+                let mut y = vec![0.0; CHANNELS * 2];
+                for (a, value) in v.iter().enumerate() {
+                    y[a * 2] = *value;
+                    y[a * 2 + 1] = *value;
+                }
+                y
+            }),
+            metadata: Arc::new(Metadata::default()),
+        }
+    }
+
+    #[test]
+    fn rest_is_a_mean_speed_below_the_threshold() {
+        // |(0.03, 0.04, 0)| = 0.05 m/s and |(0.09, 0.12, 0)| = 0.15 m/s about the 0.1 m/s threshold.
+        assert!(window(Some([0.03, 0.04, 0.0])).is_at_rest());
+        assert!(!window(Some([0.09, 0.12, 0.0])).is_at_rest());
+        assert!(!window(Some([0.0, 0.0, -0.5])).is_at_rest());
+        assert!(!window(None).is_at_rest());
+    }
 }
