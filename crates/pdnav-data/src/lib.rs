@@ -3,13 +3,15 @@
 //!
 //! [`loaders::load`] reads a dataset sequence (format detected by [`loaders::detect`]);
 //! [`labels`] says how the velocity and angular-velocity labels are made from ground truth, the
-//! same way for every source; [`summary`] is what `pdnav inspect` reports.
+//! same way for every source; [`rest`] finds the samples at rest from the IMU; [`summary`] is what
+//! `pdnav inspect` reports.
 
 pub mod error;
 pub mod labels;
 pub mod loaders;
 pub mod prompt;
 pub mod recording;
+pub mod rest;
 pub mod simulator;
 pub mod summary;
 pub mod windows;

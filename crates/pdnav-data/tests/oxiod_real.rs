@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 use pdnav_core::geometry::{integrate_velocity, Integrator};
 use pdnav_core::io::shared_data::shared_data_or_skip;
 use pdnav_data::loaders::oxiod;
+use pdnav_data::rest::RestDetector;
 use pdnav_data::windows::{Window, WindowConfig, WindowFrame};
 use pdnav_data::{CalibrationMethod, LoadOptions, OrientationSource, Recording, RepairKind};
 
@@ -272,4 +273,48 @@ fn heading_frame_holds_the_direction_of_motion_still() {
         assert!(world < 0.3, "{}: {world}", rec.metadata.sequence);
         assert!(heading > 0.9, "{}: {heading}", rec.metadata.sequence);
     }
+}
+
+#[test]
+fn rest_detector_finds_the_seconds_at_rest_and_nothing_else() {
+    let Some(root) =
+        shared_data_or_skip("rest_detector_finds_the_seconds_at_rest_and_nothing_else")
+    else {
+        return;
+    };
+    let (mut rest, mut found, mut moving, mut false_rest) = (0usize, 0usize, 0usize, 0usize);
+    for imu in imu_files(&root) {
+        let rec = load(&imu, OrientationSource::Device);
+        let mask = RestDetector::default().mask(&rec);
+        let v = &rec.ground_truth.as_ref().unwrap().velocity;
+        // The ground truth's speed averaged over the same centred second.
+        let n = rec.len();
+        let speed = |i: usize| {
+            let (a, b) = (i.saturating_sub(50), (i + 50).min(n));
+            (a..b).map(|k| v[k].norm()).sum::<f64>() / (b - a) as f64
+        };
+        let (mut r, mut f, mut m, mut fr) = (0, 0, 0, 0);
+        for (i, &flag) in mask.iter().enumerate() {
+            let s = speed(i);
+            if s < 0.05 {
+                r += 1;
+                f += usize::from(flag);
+            } else if s > 0.3 {
+                m += 1;
+                fr += usize::from(flag);
+            }
+        }
+        eprintln!(
+            "{}: {f} of {r} samples at rest flagged, {fr} of {m} moving samples",
+            rec.metadata.sequence
+        );
+        (rest, found, moving, false_rest) = (rest + r, found + f, moving + m, false_rest + fr);
+    }
+    // Measured: 69 % of the samples at rest, almost none of the handheld ones (a standing
+    // walker's hand trembles above the thresholds), 80-94 % on the trolleys; no moving sample.
+    assert!(found as f64 > 0.6 * rest as f64, "{found} of {rest}");
+    assert!(
+        (false_rest as f64) < 0.001 * moving as f64,
+        "{false_rest} of {moving}"
+    );
 }

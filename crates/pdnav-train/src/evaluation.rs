@@ -24,6 +24,7 @@ use pdnav_core::metrics::{
 };
 use pdnav_core::trajectory::Trajectory;
 use pdnav_data::prompt::Profile;
+use pdnav_data::rest::RestDetector;
 use pdnav_data::windows::{Tiling, Window, WindowConfig, CHANNELS, TEST_STRIDE, WINDOW_LENGTH};
 use pdnav_data::{OrientationSource, RECORDING_RATE_HZ};
 use pdnav_model::pedestrian_diffusion::Objective;
@@ -77,6 +78,8 @@ pub struct EvalOptions {
     pub seed: u64,
     pub batch: usize,
     pub progress: bool,
+    /// A zero-velocity update at rest before integration (`InferOptions::zero_velocity`).
+    pub zero_velocity: Option<RestDetector>,
 }
 
 impl Default for EvalOptions {
@@ -95,6 +98,7 @@ impl Default for EvalOptions {
             seed: crate::inference::DEFAULT_SEED,
             batch: crate::inference::DEFAULT_BATCH,
             progress: false,
+            zero_velocity: None,
         }
     }
 }
@@ -202,6 +206,7 @@ pub fn evaluate_models(
             prompt,
             seed: options.seed,
             batch: options.batch,
+            zero_velocity: options.zero_velocity,
         };
         let headline = score_run(
             &scorer,
@@ -351,6 +356,15 @@ pub fn evaluate_models(
                     format!("{WINDOW_LENGTH} samples, test stride {TEST_STRIDE}"),
                 ),
                 ("window frame", first.frame().name().to_string()),
+                (
+                    "zero-velocity update",
+                    options.zero_velocity.map_or("off".to_string(), |z| {
+                        format!(
+                            "at rest ({} samples, specific-force std < {} m/s², angular rate < {} rad/s)",
+                            z.window, z.max_specific_force_std, z.max_angular_rate
+                        )
+                    }),
+                ),
                 ("protocol", options.protocol.name().to_string()),
                 ("alignment", options.alignment.name().to_string()),
                 ("seed", options.seed.to_string()),

@@ -21,6 +21,7 @@ use pdnav_core::geometry::{
 };
 use pdnav_core::trajectory::Trajectory;
 use pdnav_data::prompt::PromptTemplate;
+use pdnav_data::rest::RestDetector;
 use pdnav_data::windows::{
     rotate_triplets, stitch, Tile, Window, WindowConfig, WindowFrame, CHANNELS,
 };
@@ -59,13 +60,16 @@ impl PromptChoice {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct InferOptions {
     /// DPM-Solver++ steps; the model's default (1) when `None`.
     pub steps: Option<usize>,
     pub prompt: PromptChoice,
     pub seed: u64,
     pub batch: usize,
+    /// Zero velocity and angular velocity where this detector finds the phone at rest (a
+    /// zero-velocity update before integration); `None`: the network's output as it is.
+    pub zero_velocity: Option<RestDetector>,
 }
 
 impl Default for InferOptions {
@@ -75,6 +79,7 @@ impl Default for InferOptions {
             prompt: PromptChoice::Recording,
             seed: DEFAULT_SEED,
             batch: DEFAULT_BATCH,
+            zero_velocity: None,
         }
     }
 }
@@ -94,6 +99,16 @@ pub struct DensePrediction {
 }
 
 impl DensePrediction {
+    /// Sets velocity and angular velocity to zero at the samples flagged in `rest`.
+    pub fn zero_at_rest(&mut self, rest: &[bool]) {
+        for (i, _) in rest.iter().enumerate().filter(|(_, &r)| r) {
+            if i < self.velocity.len() {
+                self.velocity[i] = Vector3::zeros();
+                self.angular_velocity[i] = Vector3::zeros();
+            }
+        }
+    }
+
     /// The standing-still reference: zero velocity and angular velocity at every sample, so the
     /// trajectory stays at the first pose. Any useful model must beat its ATE.
     pub fn standing_still(recording: &Recording) -> DensePrediction {
@@ -231,14 +246,18 @@ impl Predictor {
                 f64::from(dense[(first + 2) * n + i]),
             )
         };
-        Ok(DensePrediction {
+        let mut prediction = DensePrediction {
             t: recording.t.clone(),
             velocity: (0..n).map(|i| vector(0, i)).collect(),
             angular_velocity: (0..n).map(|i| vector(3, i)).collect(),
             prompt,
             steps,
             windows: windows.len(),
-        })
+        };
+        if let Some(detector) = &options.zero_velocity {
+            prediction.zero_at_rest(&detector.mask(recording));
+        }
+        Ok(prediction)
     }
 }
 

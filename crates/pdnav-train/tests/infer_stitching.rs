@@ -7,6 +7,7 @@ use std::path::Path;
 
 use burn::prelude::*;
 use pdnav_data::prompt::PromptTemplate;
+use pdnav_data::rest::RestDetector;
 use pdnav_data::simulator::{simulate_dataset, SimulationConfig};
 use pdnav_data::windows::{
     rotate_triplets, rotate_yaw, Window, WindowConfig, WindowFrame, CHANNELS,
@@ -169,4 +170,40 @@ fn heading_frame_predictions_are_turned_back_to_the_world_frame() {
         largest > 1e-3,
         "heading and world frames agree to {largest}"
     );
+}
+
+/// With the zero-velocity update, the samples whose second around them is at rest (here the
+/// first 3 s, made still) get zero velocity and angular velocity; the others keep the network's.
+#[test]
+fn zero_velocity_update_zeroes_the_samples_at_rest_only() {
+    let d = tempfile::tempdir().unwrap();
+    let mut recording = recording(d.path());
+    for k in 0..300 {
+        recording.specific_force_world[k] = nalgebra::Vector3::new(0.0, 0.0, 9.81);
+        recording.angular_rate_world[k] = nalgebra::Vector3::zeros();
+    }
+    save_model(&d.path().join("model"));
+    let predictor = predictor(&d.path().join("model"), WindowFrame::World);
+    let plain = predictor
+        .predict(&recording, &InferOptions::default())
+        .unwrap();
+    let options = InferOptions {
+        zero_velocity: Some(RestDetector::default()),
+        ..InferOptions::default()
+    };
+    let updated = predictor.predict(&recording, &options).unwrap();
+    let rest = RestDetector::default().mask(&recording);
+    assert!(
+        rest[50..250].iter().all(|&r| r),
+        "the still seconds are at rest"
+    );
+    assert!(rest[400..].iter().filter(|&&r| !r).count() > 400, "the walk is not");
+    for i in 0..recording.len() {
+        if rest[i] {
+            assert_eq!(updated.velocity[i].norm(), 0.0, "sample {i}");
+            assert_eq!(updated.angular_velocity[i].norm(), 0.0, "sample {i}");
+        } else {
+            assert_eq!(updated.velocity[i], plain.velocity[i], "sample {i}");
+        }
+    }
 }

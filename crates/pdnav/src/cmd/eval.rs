@@ -9,6 +9,7 @@ use anyhow::Context;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pdnav_core::geometry::align::Alignment;
 use pdnav_core::metrics::ProtocolName;
+use pdnav_data::rest::RestDetector;
 use pdnav_data::OrientationSource;
 use pdnav_train::evaluation::{load_eval_data, run_eval, EvalModel, EvalOptions, PAPER_SWEEP};
 use pdnav_train::sources::RunSplit;
@@ -50,6 +51,10 @@ pub struct Args {
     /// Skip the standing-still reference (zero velocity from the first ground-truth pose).
     #[arg(long)]
     pub no_standing_still: bool,
+    /// Zero velocity and angular velocity where the IMU shows the phone at rest, before
+    /// integration (as `pdnav infer --zero-velocity`).
+    #[arg(long)]
+    pub zero_velocity: bool,
     /// Skip the latency measurement.
     #[arg(long)]
     pub no_computation: bool,
@@ -114,6 +119,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         extra_max_sequences: args.extra_max_sequences,
         prompt_ablation: !args.no_ablation,
         standing_still: !args.no_standing_still,
+        zero_velocity: args.zero_velocity.then(RestDetector::default),
         computation: !args.no_computation,
         seed: args.seed,
         progress: !args.quiet,

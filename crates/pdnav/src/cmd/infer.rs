@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
+use pdnav_data::rest::RestDetector;
 use pdnav_data::{Format, OrientationSource};
 use pdnav_train::inference::{infer_file, InferOptions, PromptChoice, DEFAULT_BATCH, DEFAULT_SEED};
 
@@ -40,6 +41,10 @@ pub struct Args {
     /// Windows per forward pass.
     #[arg(long, default_value_t = DEFAULT_BATCH)]
     pub batch: usize,
+    /// Zero velocity and angular velocity where the IMU shows the phone at rest (1 s with the
+    /// specific force's std below 0.1 m/s² and the mean angular rate below 0.05 rad/s).
+    #[arg(long)]
+    pub zero_velocity: bool,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -48,6 +53,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         prompt: PromptChoice::from_arg(args.prompt.as_deref()),
         seed: args.seed,
         batch: args.batch,
+        zero_velocity: args.zero_velocity.then(RestDetector::default),
     };
     let r = infer_file(
         &args.model,
