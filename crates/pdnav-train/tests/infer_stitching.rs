@@ -197,9 +197,12 @@ fn zero_velocity_update_zeroes_the_samples_at_rest_only() {
         rest[50..250].iter().all(|&r| r),
         "the still seconds are at rest"
     );
-    assert!(rest[400..].iter().filter(|&&r| !r).count() > 400, "the walk is not");
-    for i in 0..recording.len() {
-        if rest[i] {
+    assert!(
+        rest[400..].iter().filter(|&&r| !r).count() > 400,
+        "the walk is not"
+    );
+    for (i, &at_rest) in rest.iter().enumerate() {
+        if at_rest {
             assert_eq!(updated.velocity[i].norm(), 0.0, "sample {i}");
             assert_eq!(updated.angular_velocity[i].norm(), 0.0, "sample {i}");
         } else {
