@@ -2,9 +2,13 @@
 //! parameter counts verified on the authors' model (official-code.md §0.8) and the CLIP
 //! ViT-B/32 text tower's count.
 
+use std::path::Path;
 use std::process::{Command, Output};
 
 use serde_json::Value;
+
+#[path = "../../pdnav-data/tests/fixture_layout/mod.rs"]
+mod fixture_layout;
 
 fn pdnav(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_pdnav"))
@@ -105,4 +109,35 @@ fn bench_reports_milliseconds_per_window_per_case() {
         );
         assert!(0.0 < min && min <= median && median <= max, "{case}");
     }
+}
+
+/// The repository's trained model loads with this code and runs on an OxIOD recording out of
+/// the box (the synthetic fixture laid out as OxIOD): a TUM file with one pose per sample, the
+/// dense CSV beside it, and the score against the recording's ground truth.
+#[test]
+fn repository_model_infers_an_oxiod_recording() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/oxiod-small");
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("imu1.tum");
+    let imu = fixture_layout::oxiod_imu();
+    let run = pdnav(&[
+        "infer",
+        "--model",
+        model.to_str().unwrap(),
+        "--input",
+        imu.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(stdout.contains("position ATE"), "{stdout}");
+    let poses = std::fs::read_to_string(&out).unwrap();
+    // 2000 IMU rows minus the 3-sample Vicon lag the loader removes.
+    assert_eq!(poses.lines().filter(|l| !l.starts_with('#')).count(), 1997);
+    assert!(out.with_extension("csv").is_file());
 }
