@@ -360,7 +360,7 @@ pub fn evaluate_models(
                     "zero-velocity update",
                     options.zero_velocity.map_or("off".to_string(), |z| {
                         format!(
-                            "at rest ({} samples, specific-force std < {} m/s², angular rate < {} rad/s)",
+                            "at rest ({} samples, specific-force std below {} m/s², angular rate below {} rad/s)",
                             z.window, z.max_specific_force_std, z.max_angular_rate
                         )
                     }),
