@@ -101,10 +101,14 @@ pub struct DensePrediction {
 impl DensePrediction {
     /// Sets velocity and angular velocity to zero at the samples flagged in `rest`.
     pub fn zero_at_rest(&mut self, rest: &[bool]) {
-        for (i, _) in rest.iter().enumerate().filter(|(_, &r)| r) {
-            if i < self.velocity.len() {
-                self.velocity[i] = Vector3::zeros();
-                self.angular_velocity[i] = Vector3::zeros();
+        let samples = self
+            .velocity
+            .iter_mut()
+            .zip(self.angular_velocity.iter_mut());
+        for ((v, w), &at_rest) in samples.zip(rest) {
+            if at_rest {
+                *v = Vector3::zeros();
+                *w = Vector3::zeros();
             }
         }
     }
