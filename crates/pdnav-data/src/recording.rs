@@ -13,7 +13,7 @@ use std::str::FromStr;
 
 use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::geometry::rotate_series;
-use pdnav_core::trajectory::Trajectory;
+use pdnav_core::trajectory::{yaw, Trajectory};
 use serde::{Deserialize, Serialize};
 
 use crate::labels::{angular_velocity_labels, velocity_labels};
@@ -383,12 +383,18 @@ impl Recording {
     }
 
     /// The ground-truth velocity and angular velocity expressed in the world frame the IMU series
-    /// were rotated into: `R(t) · R_gt(t)⁻¹ · v(t)` with `R` = [`Recording::orientation`], i.e.
-    /// the body-frame motion turned by the same rotation as the input. These are the training
-    /// labels. With the ground-truth orientation source the two frames are one and the labels
-    /// are the ground truth's own; with the device's fused orientation its heading drifts away
-    /// from the ground truth's (CoreMotion on OxIOD's handheld/data1: up to 250° in 4 min), and
-    /// labels left in the ground-truth frame would contradict the input they are paired with.
+    /// were rotated into: turned about z by the heading of `R(t) · R_gt(t)⁻¹`, with `R` =
+    /// [`Recording::orientation`]. These are the training labels. With the ground-truth
+    /// orientation source the two frames are one and the labels are the ground truth's own; with
+    /// the device's fused orientation its heading drifts away from the ground truth's (CoreMotion
+    /// on OxIOD's handheld/data1: up to 250° in 4 min), and labels left in the ground-truth frame
+    /// would contradict the input they are paired with.
+    ///
+    /// Only the heading is turned: both world frames are gravity-aligned, so they differ by a
+    /// rotation about z. The tilt left in `R · R_gt⁻¹` is the offset between the ground truth's
+    /// body (OxIOD: the Vicon markers) and the IMU axes plus attitude error; turning by it too
+    /// leaked horizontal motion into the vertical labels (1.2–1.7 m of integrated z on OxIOD's
+    /// trolleys against ±0.05 m in Vicon), which a model then learned as vertical drift.
     pub fn labels_in_input_frame(&self) -> Option<Labels> {
         let gt = self.ground_truth.as_ref()?;
         if self.orientation_source == OrientationSource::GroundTruth {
@@ -397,7 +403,10 @@ impl Recording {
                 angular_velocity: gt.angular_velocity.clone(),
             });
         }
-        let turn = |k: usize| self.orientation[k] * gt.orientation[k].inverse();
+        let turn = |k: usize| {
+            let heading = yaw(&(self.orientation[k] * gt.orientation[k].inverse()));
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading)
+        };
         Some(Labels {
             velocity: (0..gt.len()).map(|k| turn(k) * gt.velocity[k]).collect(),
             angular_velocity: (0..gt.len())

@@ -214,11 +214,32 @@ fn device_source_labels_follow_the_drifting_device_heading() {
         let name = &rec.metadata.sequence;
         let v = rec.labels_in_input_frame().unwrap().velocity;
         let gt = rec.ground_truth.as_ref().unwrap();
-        // The body-frame motion is the ground truth's: only the frame it is written in differs.
+        // The ground truth's motion turned about z by the heading difference of the two world
+        // frames: its vertical velocity and horizontal speed unchanged at every sample, so the
+        // labels' integrated height follows Vicon's (the full rotation R·R_gt⁻¹ also carried the
+        // markers-to-IMU tilt and gave the trolleys 1.2-1.7 m of vertical drift).
+        for (k, (l, g)) in v.iter().zip(&gt.velocity).enumerate() {
+            assert!((l.z - g.z).abs() < 1e-12, "{name} sample {k}: {l} vs {g}");
+            assert!(
+                (l.xy().norm() - g.xy().norm()).abs() < 1e-9,
+                "{name} sample {k}"
+            );
+        }
         for k in (0..rec.len()).step_by(997) {
-            let body = rec.orientation[k].inverse() * v[k];
-            let want = gt.orientation[k].inverse() * gt.velocity[k];
-            assert!((body - want).norm() < 1e-9, "{name} sample {k}");
+            let turn = rec.orientation[k] * gt.orientation[k].inverse();
+            let heading = |q: &nalgebra::UnitQuaternion<f64>| {
+                let x = q * Vector3::x();
+                x.y.atan2(x.x)
+            };
+            let (g, l) = (gt.velocity[k], v[k]);
+            if g.xy().norm() > 0.3 {
+                let turned = (l.y.atan2(l.x) - g.y.atan2(g.x)).sin_cos();
+                let want = heading(&turn).sin_cos();
+                assert!(
+                    (turned.0 - want.0).abs() < 0.05 && (turned.1 - want.1).abs() < 0.05,
+                    "{name} sample {k}: turned by {turned:?}, heading difference {want:?}"
+                );
+            }
         }
         let input_frame = acceleration_agreement(&rec, &v);
         let gt_frame = acceleration_agreement(&rec, &gt.velocity);

@@ -370,12 +370,44 @@ fn training_timesteps_variants() {
         TrainingTimesteps::Uniform.draw(&s, 5, &mut StdRng::seed_from_u64(11))
     );
 
+    // Terminal mix: a share at t = 999, the rest uniform (so 999 also gets its uniform 1/1000).
+    let mix = TrainingTimesteps::TerminalMix {
+        terminal_share: 0.25,
+    };
+    let drawn = mix.draw(&s, draws, &mut rng);
+    assert_eq!(drawn.model, drawn.noise_level);
+    let terminal = drawn.model.iter().filter(|&&t| t == 999).count() as f64 / draws as f64;
+    let expected = 0.25 + 0.75 / 1000.0;
+    assert!(
+        (terminal - expected).abs() < 0.015,
+        "terminal share {terminal}"
+    ); // sd ≈ 0.003
+    let rest: Vec<usize> = drawn.model.iter().copied().filter(|&t| t != 999).collect();
+    let rest_mean = rest.iter().sum::<usize>() as f64 / rest.len() as f64;
+    assert!(
+        (rest_mean - 499.0).abs() < 12.0,
+        "mean of the rest {rest_mean}"
+    );
+    let only = TrainingTimesteps::TerminalMix {
+        terminal_share: 1.0,
+    }
+    .draw(&s, 50, &mut rng);
+    assert_eq!(only.model, vec![999; 50]);
+
     for v in [
         TrainingTimesteps::Uniform,
         TrainingTimesteps::Zero,
         TrainingTimesteps::AuthorsQuirk,
+        mix,
     ] {
         assert_eq!(v.to_string().parse::<TrainingTimesteps>().unwrap(), v);
     }
+    assert_eq!(mix.to_string(), "terminal-mix:0.25");
     assert!("t0".parse::<TrainingTimesteps>().is_err());
+    assert!("terminal-mix:half".parse::<TrainingTimesteps>().is_err());
+    let out_of_range = "terminal-mix:1.5".parse::<TrainingTimesteps>().unwrap_err();
+    assert!(
+        out_of_range.to_string().contains("[0, 1]"),
+        "{out_of_range}"
+    );
 }

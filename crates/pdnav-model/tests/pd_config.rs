@@ -129,6 +129,21 @@ fn config_json_round_trips_and_names_bad_fields() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("default_stpes"), "{err}");
+    // The terminal mix is stored as a tagged table with its share.
+    let mut mix = PdConfig::tiny();
+    mix.objective = Objective::Diffusion {
+        training_timesteps: TrainingTimesteps::TerminalMix {
+            terminal_share: 0.5,
+        },
+    };
+    let mix_json = serde_json::to_string(&mix).unwrap();
+    assert!(
+        mix_json.contains(r#""training_timesteps":{"terminal-mix":{"terminal_share":0.5}}"#),
+        "{mix_json}"
+    );
+    let back: PdConfig = serde_json::from_str(&mix_json).unwrap();
+    assert_eq!(back.objective, mix.objective);
+
     let bad_mode = json.replace("\"sample\"", "\"median\"");
     let err = serde_json::from_str::<PdConfig>(&bad_mode)
         .unwrap_err()
@@ -153,6 +168,18 @@ fn inconsistent_configs_are_rejected_with_the_field() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("text context 512"), "{err}");
+
+    let mut share = PdConfig::tiny();
+    share.objective = Objective::Diffusion {
+        training_timesteps: TrainingTimesteps::TerminalMix {
+            terminal_share: -0.1,
+        },
+    };
+    let err = share.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("terminal_share") && err.contains("-0.1"),
+        "{err}"
+    );
 
     let mut steps = PdConfig::tiny();
     steps.default_steps = 0;

@@ -112,4 +112,33 @@ mod tests {
         assert!(e.contains("model.overrides.unet.blok"), "{e}");
         assert!(resolve(&model("huge", ""), Standardization::paper()).is_err());
     }
+
+    #[test]
+    fn training_timesteps_override() {
+        use pdnav_model::diffusion::TrainingTimesteps;
+        use pdnav_model::pedestrian_diffusion::Objective;
+        let mix = "[objective]\ntraining_timesteps = { terminal-mix = { terminal_share = 0.5 } }";
+        let c = resolve(&model("tiny", mix), Standardization::paper()).unwrap();
+        assert_eq!(
+            c.objective,
+            Objective::Diffusion {
+                training_timesteps: TrainingTimesteps::TerminalMix {
+                    terminal_share: 0.5
+                }
+            }
+        );
+        let quirk = "[objective]\ntraining_timesteps = \"authors-quirk\"";
+        let c = resolve(&model("tiny", quirk), Standardization::paper()).unwrap();
+        assert_eq!(
+            c.objective,
+            Objective::Diffusion {
+                training_timesteps: TrainingTimesteps::AuthorsQuirk
+            }
+        );
+        let bad = mix.replace("0.5", "2.0");
+        let e = resolve(&model("tiny", &bad), Standardization::paper())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("terminal_share") && e.contains('2'), "{e}");
+    }
 }

@@ -52,8 +52,9 @@ pub fn add_noise<const D: usize>(
 /// How training timesteps are drawn.
 ///
 /// The paper (Algorithm 1) samples t uniformly; the authors' code only ever trains at t = 0
-/// (official-code.md §0.1). The variants keep both so they can be compared.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// (official-code.md §0.1). The variants keep both so they can be compared, and add one weighted
+/// towards the timestep where inference starts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TrainingTimesteps {
     /// The paper: t ~ U{0, …, T−1} per sample (0-based; the paper's U{1..T}).
@@ -66,6 +67,12 @@ pub enum TrainingTimesteps {
     /// the reversed list [T−1, …, 0], so t = 0 is noised at the *largest* level T−1 (≈ pure noise,
     /// 2.4e-4·x₀ + 1.0·ε). The net thus learns a regression from noise and conditioning to x₀.
     AuthorsQuirk,
+    /// A share of the samples at t = T−1, the rest uniform as in the paper. DPM-Solver++ evaluates
+    /// the network at T−1 first at any step count, and only there at the default T = 1, while
+    /// uniform draws give the near-pure-noise timesteps a few percent of the training: with
+    /// little compute the one-step path is the least trained one. `terminal_share` in [0, 1]
+    /// (0 is `Uniform`; 1 trains only the one-step path, noised correctly unlike `AuthorsQuirk`).
+    TerminalMix { terminal_share: f64 },
 }
 
 /// One batch of training timesteps.
@@ -78,7 +85,7 @@ pub struct TimestepDraw {
 }
 
 impl TrainingTimesteps {
-    /// Draw timesteps for `batch` samples; only [`TrainingTimesteps::Uniform`] consumes `rng`.
+    /// Draw timesteps for `batch` samples; only `Uniform` and `TerminalMix` consume `rng`.
     pub fn draw<R: Rng + ?Sized>(
         self,
         schedule: &NoiseSchedule,
@@ -102,21 +109,53 @@ impl TrainingTimesteps {
                 model: vec![0; batch],
                 noise_level: vec![last; batch],
             },
+            TrainingTimesteps::TerminalMix { terminal_share } => {
+                let t: Vec<usize> = (0..batch)
+                    .map(|_| {
+                        if rng.random::<f64>() < terminal_share {
+                            last
+                        } else {
+                            rng.random_range(0..=last)
+                        }
+                    })
+                    .collect();
+                TimestepDraw {
+                    model: t.clone(),
+                    noise_level: t,
+                }
+            }
         }
     }
 
-    fn name(self) -> &'static str {
+    /// An error unless the variant's parameter is valid.
+    pub fn validate(self) -> Result<()> {
         match self {
-            TrainingTimesteps::Uniform => "uniform",
-            TrainingTimesteps::Zero => "zero",
-            TrainingTimesteps::AuthorsQuirk => "authors-quirk",
+            TrainingTimesteps::TerminalMix { terminal_share }
+                if !(0.0..=1.0).contains(&terminal_share) =>
+            {
+                Err(Error::invalid(format!(
+                    "training timesteps terminal-mix: terminal_share must be in [0, 1], got \
+                     {terminal_share}"
+                )))
+            }
+            _ => Ok(()),
         }
     }
 }
 
+/// Name of the [`TrainingTimesteps::TerminalMix`] variant; its text form is `terminal-mix:SHARE`.
+const TERMINAL_MIX: &str = "terminal-mix";
+
 impl fmt::Display for TrainingTimesteps {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        match self {
+            TrainingTimesteps::Uniform => f.write_str("uniform"),
+            TrainingTimesteps::Zero => f.write_str("zero"),
+            TrainingTimesteps::AuthorsQuirk => f.write_str("authors-quirk"),
+            TrainingTimesteps::TerminalMix { terminal_share } => {
+                write!(f, "{TERMINAL_MIX}:{terminal_share}")
+            }
+        }
     }
 }
 
@@ -124,17 +163,27 @@ impl FromStr for TrainingTimesteps {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
-        [
-            TrainingTimesteps::Uniform,
-            TrainingTimesteps::Zero,
-            TrainingTimesteps::AuthorsQuirk,
-        ]
-        .into_iter()
-        .find(|v| v.name() == s)
-        .ok_or_else(|| {
+        let parsed = match s.split_once(':') {
+            Some((TERMINAL_MIX, share)) => share
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .map(|terminal_share| TrainingTimesteps::TerminalMix { terminal_share }),
+            _ => [
+                TrainingTimesteps::Uniform,
+                TrainingTimesteps::Zero,
+                TrainingTimesteps::AuthorsQuirk,
+            ]
+            .into_iter()
+            .find(|v| v.to_string() == s),
+        };
+        let value = parsed.ok_or_else(|| {
             Error::invalid(format!(
-                "unknown training timesteps '{s}' (expected uniform, zero or authors-quirk)"
+                "unknown training timesteps '{s}' (expected uniform, zero, authors-quirk or \
+                 {TERMINAL_MIX}:SHARE)"
             ))
-        })
+        })?;
+        value.validate()?;
+        Ok(value)
     }
 }

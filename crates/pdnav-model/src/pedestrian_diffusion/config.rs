@@ -27,7 +27,7 @@ pub const REGRESSION_TIMESTEP: usize = NUM_TRAIN_TIMESTEPS - 1;
 const REGRESSION_SUFFIX: &str = "-regression";
 
 /// What the network is trained to do.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum Objective {
     /// Conditional diffusion with x0 prediction: the target slot holds the noised target
@@ -225,6 +225,11 @@ impl PdConfig {
                 "the context width must be shared: unet.cross_attention_dim {d_unet}, vae.latent \
                  {d_vae}, text context {d_text}"
             ));
+        }
+        if let Objective::Diffusion { training_timesteps } = self.objective {
+            training_timesteps
+                .validate()
+                .or_else(|e| fail(e.to_string()))?;
         }
         if !(1..=MAX_INFERENCE_STEPS).contains(&self.default_steps) {
             return fail(format!(
