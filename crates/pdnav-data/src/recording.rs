@@ -403,15 +403,18 @@ impl Recording {
                 angular_velocity: gt.angular_velocity.clone(),
             });
         }
-        let turn = |k: usize| {
-            let heading = yaw(&(self.orientation[k] * gt.orientation[k].inverse()));
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading)
+        let turns: Vec<UnitQuaternion<f64>> = (0..gt.len())
+            .map(|k| {
+                let heading = yaw(&(self.orientation[k] * gt.orientation[k].inverse()));
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading)
+            })
+            .collect();
+        let turned = |series: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
+            turns.iter().zip(series).map(|(q, v)| q * v).collect()
         };
         Some(Labels {
-            velocity: (0..gt.len()).map(|k| turn(k) * gt.velocity[k]).collect(),
-            angular_velocity: (0..gt.len())
-                .map(|k| turn(k) * gt.angular_velocity[k])
-                .collect(),
+            velocity: turned(&gt.velocity),
+            angular_velocity: turned(&gt.angular_velocity),
         })
     }
 

@@ -12,7 +12,7 @@ use pdnav_core::geometry::{integrate_velocity, Integrator};
 use pdnav_core::io::shared_data::shared_data_or_skip;
 use pdnav_data::loaders::oxiod;
 use pdnav_data::rest::RestDetector;
-use pdnav_data::windows::{Window, WindowConfig, WindowFrame};
+use pdnav_data::windows::{device_heading, Window, WindowConfig, WindowFrame};
 use pdnav_data::{CalibrationMethod, LoadOptions, OrientationSource, Recording, RepairKind};
 
 /// The tolerance on each axis of the mean world-frame specific force (m/s²).
@@ -227,14 +227,10 @@ fn device_source_labels_follow_the_drifting_device_heading() {
         }
         for k in (0..rec.len()).step_by(997) {
             let turn = rec.orientation[k] * gt.orientation[k].inverse();
-            let heading = |q: &nalgebra::UnitQuaternion<f64>| {
-                let x = q * Vector3::x();
-                x.y.atan2(x.x)
-            };
             let (g, l) = (gt.velocity[k], v[k]);
             if g.xy().norm() > 0.3 {
                 let turned = (l.y.atan2(l.x) - g.y.atan2(g.x)).sin_cos();
-                let want = heading(&turn).sin_cos();
+                let want = device_heading(&turn).sin_cos();
                 assert!(
                     (turned.0 - want.0).abs() < 0.05 && (turned.1 - want.1).abs() < 0.05,
                     "{name} sample {k}: turned by {turned:?}, heading difference {want:?}"
