@@ -49,6 +49,8 @@ const EMBEDDED_WINDOWS: usize = 300;
 const LATENCY_BATCHES: [usize; 2] = [1, 32];
 /// Label of the reference run that stays at the first ground-truth pose.
 pub const STANDING_STILL: &str = "Standing still";
+/// Label of the reference run that integrates the ground-truth labels in the input frame.
+pub const GROUND_TRUTH_LABELS: &str = "Ground-truth velocity through the orientation source";
 /// Output frames of one window (PD's dense output).
 const FRAMES_PER_WINDOW: usize = WINDOW_LENGTH;
 
@@ -73,6 +75,9 @@ pub struct EvalOptions {
     pub prompt_ablation: bool,
     /// Adds the standing-still reference run (zero velocity from the first pose).
     pub standing_still: bool,
+    /// Adds the ground-truth labels as a prediction ([`DensePrediction::ground_truth_labels`]):
+    /// the error floor the orientation source leaves to any model.
+    pub labels_reference: bool,
     pub computation: bool,
     pub embedding: bool,
     pub seed: u64,
@@ -93,6 +98,7 @@ impl Default for EvalOptions {
             extra_max_sequences: None,
             prompt_ablation: true,
             standing_still: true,
+            labels_reference: true,
             computation: true,
             embedding: true,
             seed: crate::inference::DEFAULT_SEED,
@@ -286,6 +292,25 @@ pub fn evaluate_models(
         }
     }
     bar.finish_and_clear();
+    if options.labels_reference {
+        let sequences = data
+            .iter()
+            .map(|r| {
+                let labels =
+                    DensePrediction::ground_truth_labels(&r.recording).ok_or_else(|| {
+                        Error::invalid(format!("{}: no ground truth", r.path.display()))
+                    })?;
+                scorer.score(r, &labels, false)
+            })
+            .collect::<Result<_>>()?;
+        runs.push(ModelRun::new(
+            GROUND_TRUTH_LABELS,
+            None,
+            Prompt::None,
+            sequences,
+            &aggregation,
+        )?);
+    }
     if options.standing_still {
         let sequences = data
             .iter()

@@ -126,6 +126,22 @@ impl DensePrediction {
             windows: 0,
         }
     }
+
+    /// The ground truth's own velocity and angular velocity in the input frame, the targets a
+    /// perfect network would output; `None` without ground truth. Its score is the share of any
+    /// model's error that comes from the orientation source (e.g. a phone's heading drift), not
+    /// from the network.
+    pub fn ground_truth_labels(recording: &Recording) -> Option<DensePrediction> {
+        let labels = recording.labels_in_input_frame()?;
+        Some(DensePrediction {
+            t: recording.t.clone(),
+            velocity: labels.velocity,
+            angular_velocity: labels.angular_velocity,
+            prompt: String::new(),
+            steps: 0,
+            windows: 0,
+        })
+    }
 }
 
 /// A trained model ready to predict.

@@ -180,10 +180,18 @@ fn train_resume_infer_evaluate_tiny() {
     }
     let back = read_report(&files.json).unwrap();
     assert_eq!(back, report);
-    assert_eq!(report.runs.len(), 3);
+    assert_eq!(report.runs.len(), 4);
     assert_eq!(report.runs[1].label, "tiny");
+    // The labels reference: the simulator's orientation source is its ground truth, so the
+    // labels are the ground-truth velocity and integrate back to its path (well under 1 % of the
+    // distance walked, far below standing still).
+    let labels = &report.runs[2];
+    assert_eq!(labels.label, pdnav_train::evaluation::GROUND_TRUTH_LABELS);
+    let walked = recording.ground_truth.as_ref().unwrap().path_length_m();
+    let labels_ate = labels.sequences[0].metrics_3d.position.ate;
+    assert!(labels_ate < 0.01 * walked, "{labels_ate} m over {walked} m");
     // The standing-still reference: ATE is the RMS distance of the ground truth from its start.
-    let still = &report.runs[2];
+    let still = &report.runs[3];
     assert_eq!(still.label, pdnav_train::evaluation::STANDING_STILL);
     let p = &recording.ground_truth.as_ref().unwrap().position;
     let rms = (p.iter().map(|x| (x - p[0]).norm_squared()).sum::<f64>() / p.len() as f64).sqrt();

@@ -61,6 +61,7 @@ fn quick_demo_trains_both_models_and_writes_the_report() {
         [
             "PD (tiny)",
             "PD regression ablation (tiny)",
+            "Ground-truth velocity through the orientation source",
             "Standing still"
         ]
     );

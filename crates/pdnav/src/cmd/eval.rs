@@ -51,6 +51,10 @@ pub struct Args {
     /// Skip the standing-still reference (zero velocity from the first ground-truth pose).
     #[arg(long)]
     pub no_standing_still: bool,
+    /// Skip the ground-truth-labels reference (the ground truth's velocity in the input frame,
+    /// integrated like a prediction: the error the orientation source alone leaves).
+    #[arg(long)]
+    pub no_labels_reference: bool,
     /// Zero velocity and angular velocity where the IMU shows the phone at rest, before
     /// integration (as `pdnav infer --zero-velocity`).
     #[arg(long)]
@@ -119,6 +123,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         extra_max_sequences: args.extra_max_sequences,
         prompt_ablation: !args.no_ablation,
         standing_still: !args.no_standing_still,
+        labels_reference: !args.no_labels_reference,
         zero_velocity: args.zero_velocity.then(RestDetector::default),
         computation: !args.no_computation,
         seed: args.seed,
