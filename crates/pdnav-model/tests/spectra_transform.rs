@@ -173,6 +173,29 @@ fn wrong_shapes_are_errors_not_panics() {
 }
 
 #[test]
+fn standardization_from_the_data_side_keeps_its_divisors() {
+    let data = pdnav_data::windows::Standardization {
+        acc: 10.25,
+        gyro: 3.5,
+        vel: 8.0,
+        ang_vel: 1.75,
+    };
+    let s = Standardization::from(data);
+    assert_eq!([s.acc, s.gyro, s.vel, s.ang_vel], [10.25, 3.5, 8.0, 1.75]);
+    // Both sides' paper divisors are the same numbers (the data side stores f32).
+    let paper = Standardization::from(pdnav_data::windows::Standardization::paper());
+    let model = Standardization::paper();
+    for (d, m) in [
+        (paper.acc, model.acc),
+        (paper.gyro, model.gyro),
+        (paper.vel, model.vel),
+        (paper.ang_vel, model.ang_vel),
+    ] {
+        assert!((d - m).abs() < 1e-6 * m, "{d} vs {m}");
+    }
+}
+
+#[test]
 fn standardization_uses_the_authors_constants_on_re_and_im() {
     let s = Standardization::paper();
     assert!((s.acc - 28.911).abs() < 1e-3);

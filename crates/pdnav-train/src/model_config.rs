@@ -41,19 +41,12 @@ pub fn standardization<'a>(
 ) -> Result<Standardization> {
     Ok(match choice {
         StandardizationChoice::Paper => Standardization::paper(),
-        StandardizationChoice::Dataset => {
-            let s = DataStandardization::from_windows(
-                windows,
-                &pdnav_core::signal::Stft::paper(),
-                PAPER_STD_SCALING,
-            )?;
-            Standardization {
-                acc: f64::from(s.acc),
-                gyro: f64::from(s.gyro),
-                vel: f64::from(s.vel),
-                ang_vel: f64::from(s.ang_vel),
-            }
-        }
+        StandardizationChoice::Dataset => DataStandardization::from_windows(
+            windows,
+            &pdnav_core::signal::Stft::paper(),
+            PAPER_STD_SCALING,
+        )?
+        .into(),
     })
 }
 

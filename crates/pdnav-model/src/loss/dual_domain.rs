@@ -8,14 +8,13 @@
 use burn::module::Param;
 use burn::prelude::*;
 use pdnav_core::Result;
+use pdnav_data::windows::AXES;
 
 use super::terms::{cosine_dissimilarity, huber};
 use super::LossConfig;
 use crate::spectra::shape;
 use crate::spectra::{StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS};
 
-/// Axes of one modality.
-const AXES: usize = 3;
 /// Loss terms per modality.
 const TERMS_PER_MODALITY: usize = 5;
 /// The five terms' names, in the order of the log-variance columns.

@@ -10,17 +10,11 @@ use burn::prelude::*;
 use pdnav_core::Result;
 use serde::{Deserialize, Serialize};
 
-use super::shape;
+use pdnav_data::windows::{
+    AXES, PAPER_ACC_STD, PAPER_ANG_VEL_STD, PAPER_GYRO_STD, PAPER_STD_SCALING, PAPER_VEL_STD,
+};
 
-/// The authors' `_scaling`: every standard deviation is multiplied by it.
-const PAPER_STD_SCALING: f64 = 5.0;
-/// Standard deviations of the authors' code (accel m/s², gyro rad/s, velocity m/s, angular velocity rad/s).
-const PAPER_ACC_STD: f64 = 5.782_184_123_992_92;
-const PAPER_GYRO_STD: f64 = 2.383_342_266_082_764;
-const PAPER_VEL_STD: f64 = 13.152_312_278_747_56;
-const PAPER_ANG_VEL_STD: f64 = 2.802_832_841_873_169;
-/// Channels of one 3-axis quantity; IMU and target tensors hold two of them.
-const AXES: usize = 3;
+use super::shape;
 
 /// Per-quantity divisors: `normalised = physical / constant`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -38,11 +32,12 @@ pub struct Standardization {
 impl Standardization {
     /// The authors' constants: 28.911, 11.917, 65.762 and 14.014 (std × 5).
     pub fn paper() -> Self {
+        let scaled = |std: f64| std * f64::from(PAPER_STD_SCALING);
         Self {
-            acc: PAPER_ACC_STD * PAPER_STD_SCALING,
-            gyro: PAPER_GYRO_STD * PAPER_STD_SCALING,
-            vel: PAPER_VEL_STD * PAPER_STD_SCALING,
-            ang_vel: PAPER_ANG_VEL_STD * PAPER_STD_SCALING,
+            acc: scaled(PAPER_ACC_STD),
+            gyro: scaled(PAPER_GYRO_STD),
+            vel: scaled(PAPER_VEL_STD),
+            ang_vel: scaled(PAPER_ANG_VEL_STD),
         }
     }
 
@@ -64,6 +59,18 @@ impl Standardization {
     /// Target normalised → physical.
     pub fn denormalize_target<const D: usize>(&self, y: Tensor<D>) -> Result<Tensor<D>> {
         scale_channels("target", y, self.vel, self.ang_vel)
+    }
+}
+
+/// The divisors computed on the data side (`pdnav_data::windows::Standardization::from_windows`).
+impl From<pdnav_data::windows::Standardization> for Standardization {
+    fn from(s: pdnav_data::windows::Standardization) -> Self {
+        Self {
+            acc: f64::from(s.acc),
+            gyro: f64::from(s.gyro),
+            vel: f64::from(s.vel),
+            ang_vel: f64::from(s.ang_vel),
+        }
     }
 }
 

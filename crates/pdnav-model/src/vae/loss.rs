@@ -13,6 +13,7 @@
 use burn::module::Param;
 use burn::prelude::*;
 use pdnav_core::Result;
+use pdnav_data::windows::AXES;
 use serde::{Deserialize, Serialize};
 
 use super::KlController;
@@ -30,8 +31,6 @@ const AUTHORS_SPECTRUM_DELTA: f64 = 1e-3;
 const PAPER_LATENT: usize = 512;
 /// Kendall-weighted reconstruction terms.
 const RECONSTRUCTION_TERMS: usize = 4;
-/// Channels of one 3-axis sensor.
-const AXES: usize = 3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VaeLossConfig {
