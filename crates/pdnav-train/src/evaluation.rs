@@ -26,7 +26,7 @@ use pdnav_core::trajectory::Trajectory;
 use pdnav_data::prompt::Profile;
 use pdnav_data::rest::RestDetector;
 use pdnav_data::windows::{Tiling, Window, WindowConfig, CHANNELS, TEST_STRIDE, WINDOW_LENGTH};
-use pdnav_data::{OrientationSource, RECORDING_RATE_HZ};
+use pdnav_data::{OrientationSource, Recording, RECORDING_RATE_HZ};
 use pdnav_model::pedestrian_diffusion::Objective;
 
 use crate::config::RunConfig;
@@ -292,32 +292,29 @@ pub fn evaluate_models(
         }
     }
     bar.finish_and_clear();
-    if options.labels_reference {
+    type Reference = fn(&Recording) -> Option<DensePrediction>;
+    let references: [(bool, &str, Reference); 2] = [
+        (
+            options.labels_reference,
+            GROUND_TRUTH_LABELS,
+            DensePrediction::ground_truth_labels,
+        ),
+        (options.standing_still, STANDING_STILL, |r| {
+            Some(DensePrediction::standing_still(r))
+        }),
+    ];
+    for (_, label, predict) in references.into_iter().filter(|(wanted, ..)| *wanted) {
         let sequences = data
             .iter()
             .map(|r| {
-                let labels =
-                    DensePrediction::ground_truth_labels(&r.recording).ok_or_else(|| {
-                        Error::invalid(format!("{}: no ground truth", r.path.display()))
-                    })?;
-                scorer.score(r, &labels, false)
+                let prediction = predict(&r.recording).ok_or_else(|| {
+                    Error::invalid(format!("{}: no ground truth", r.path.display()))
+                })?;
+                scorer.score(r, &prediction, false)
             })
             .collect::<Result<_>>()?;
         runs.push(ModelRun::new(
-            GROUND_TRUTH_LABELS,
-            None,
-            Prompt::None,
-            sequences,
-            &aggregation,
-        )?);
-    }
-    if options.standing_still {
-        let sequences = data
-            .iter()
-            .map(|r| scorer.score(r, &DensePrediction::standing_still(&r.recording), false))
-            .collect::<Result<_>>()?;
-        runs.push(ModelRun::new(
-            STANDING_STILL,
+            label,
             None,
             Prompt::None,
             sequences,
