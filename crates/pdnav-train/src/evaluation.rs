@@ -357,6 +357,13 @@ pub fn evaluate_models(
             data.len()
         ));
     }
+    if options.labels_reference {
+        notes.push(format!(
+            "'{GROUND_TRUTH_LABELS}' integrates the training labels (the ground truth's velocity \
+             and angular velocity in the input frame) like a prediction: the error a perfect \
+             network would keep with this orientation source."
+        ));
+    }
     if let Some(info) = &first.info {
         notes.push(format!(
             "Model '{}' was trained on {}.",

@@ -190,6 +190,7 @@ fn train_resume_infer_evaluate_tiny() {
     let walked = recording.ground_truth.as_ref().unwrap().path_length_m();
     let labels_ate = labels.sequences[0].metrics_3d.position.ate;
     assert!(labels_ate < 0.01 * walked, "{labels_ate} m over {walked} m");
+    assert!(report.notes.iter().any(|n| n.contains(&labels.label)));
     // The standing-still reference: ATE is the RMS distance of the ground truth from its start.
     let still = &report.runs[3];
     assert_eq!(still.label, pdnav_train::evaluation::STANDING_STILL);
