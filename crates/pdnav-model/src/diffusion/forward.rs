@@ -93,24 +93,22 @@ impl TrainingTimesteps {
         rng: &mut R,
     ) -> TimestepDraw {
         let last = schedule.num_train_timesteps() - 1;
+        // The model is told the timestep its input was noised at.
+        let matched = |t: Vec<usize>| TimestepDraw {
+            model: t.clone(),
+            noise_level: t,
+        };
         match self {
             TrainingTimesteps::Uniform => {
-                let t: Vec<usize> = (0..batch).map(|_| rng.random_range(0..=last)).collect();
-                TimestepDraw {
-                    model: t.clone(),
-                    noise_level: t,
-                }
+                matched((0..batch).map(|_| rng.random_range(0..=last)).collect())
             }
-            TrainingTimesteps::Zero => TimestepDraw {
-                model: vec![0; batch],
-                noise_level: vec![0; batch],
-            },
+            TrainingTimesteps::Zero => matched(vec![0; batch]),
             TrainingTimesteps::AuthorsQuirk => TimestepDraw {
                 model: vec![0; batch],
                 noise_level: vec![last; batch],
             },
-            TrainingTimesteps::TerminalMix { terminal_share } => {
-                let t: Vec<usize> = (0..batch)
+            TrainingTimesteps::TerminalMix { terminal_share } => matched(
+                (0..batch)
                     .map(|_| {
                         if rng.random::<f64>() < terminal_share {
                             last
@@ -118,12 +116,8 @@ impl TrainingTimesteps {
                             rng.random_range(0..=last)
                         }
                     })
-                    .collect();
-                TimestepDraw {
-                    model: t.clone(),
-                    noise_level: t,
-                }
-            }
+                    .collect(),
+            ),
         }
     }
 
