@@ -1,6 +1,6 @@
 //! One error type for the core, so that every failure names the file, line or argument at fault.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -11,11 +11,12 @@ pub enum Error {
         line: usize,
         msg: String,
     },
-    /// An I/O failure on a named file.
-    #[error("{}: {source}", path.display())]
+    /// An I/O failure on a named file. The OS error is printed, not chained as a source, so
+    /// that a printed chain names it once.
+    #[error("{}: {cause}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A whole-file problem that has no single line (empty file, no overlap, ...).
     #[error("{}: {msg}", path.display())]
@@ -30,5 +31,21 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     pub fn invalid(msg: impl Into<String>) -> Self {
         Error::Invalid(msg.into())
+    }
+
+    /// An I/O error mapper naming `path`.
+    pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+        move |cause| Error::Io {
+            path: path.to_path_buf(),
+            cause,
+        }
+    }
+
+    /// A whole-file problem of `path`.
+    pub fn file(path: &Path, msg: impl Into<String>) -> Self {
+        Error::File {
+            path: path.to_path_buf(),
+            msg: msg.into(),
+        }
     }
 }

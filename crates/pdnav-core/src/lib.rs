@@ -8,6 +8,8 @@ pub mod error;
 pub mod geometry;
 pub mod io;
 pub mod metrics;
+pub mod names;
+pub mod random;
 pub mod signal;
 pub mod trajectory;
 

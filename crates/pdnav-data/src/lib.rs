@@ -1,7 +1,7 @@
 //! pdnav-data: every source of IMU recordings, brought into one [`recording::Recording`] type in a
 //! gravity-aligned world frame at 100 Hz, plus the pedestrian simulator, windows and prompts.
 //!
-//! [`loaders::load`] reads a dataset sequence (format detected by [`loaders::detect`]);
+//! [`loaders::load`] reads a dataset sequence (format detected by [`loaders::detect()`]);
 //! [`labels`] says how the velocity and angular-velocity labels are made from ground truth, the
 //! same way for every source; [`rest`] finds the samples at rest from the IMU; [`summary`] is what
 //! `pdnav inspect` reports.
@@ -13,6 +13,7 @@ pub mod prompt;
 pub mod recording;
 pub mod rest;
 pub mod simulator;
+pub mod sources;
 pub mod summary;
 pub mod windows;
 

@@ -15,14 +15,13 @@
 //! The sentences are built here, in the data crate; the model only encodes strings.
 
 use std::collections::HashSet;
-use std::fmt;
-use std::str::FromStr;
 
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
+use strum::VariantArray;
 
-use crate::{Error, Metadata, Result};
+use crate::{Error, Metadata};
 
 /// The word in a slot whose value is not known.
 pub const UNKNOWN: &str = "unknown";
@@ -34,12 +33,31 @@ pub const AUTHORS_FULL_PROMPT_PROBABILITY: f64 = 0.5;
 /// Which sentence the profile is written into.
 ///
 /// The authors' code writes "{person} person" for training and "{person} personnel" for
-/// validation and test, so no test prompt is a sentence the network saw in training (official
-/// code §3.3; the paper describes a single template). [`PromptTemplate::Paper`], the default,
+/// validation and test, so no test prompt is a sentence the network saw in training (docs/MODEL.md,
+/// authors' code §7; the paper describes a single template). [`PromptTemplate::Paper`], the default,
 /// uses the training sentence everywhere so that test conditioning comes from the distribution
 /// the network was trained on; the authors' pair stays available to reproduce their numbers.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(
+    serialize_all = "kebab-case",
+    parse_err_ty = Error,
+    parse_err_fn = unknown_template
+)]
 pub enum PromptTemplate {
     /// "This collected by {person} person doing {action} with {device} device mounted on
     /// {mounted} in {environment} environment with {annotation} annotation." for every split.
@@ -52,19 +70,9 @@ pub enum PromptTemplate {
 }
 
 impl PromptTemplate {
-    pub const ALL: [PromptTemplate; 3] = [
-        PromptTemplate::Paper,
-        PromptTemplate::AuthorsTrain,
-        PromptTemplate::AuthorsTest,
-    ];
-
     /// The command-line / configuration name.
     pub fn name(self) -> &'static str {
-        match self {
-            PromptTemplate::Paper => "paper",
-            PromptTemplate::AuthorsTrain => "authors-train",
-            PromptTemplate::AuthorsTest => "authors-test",
-        }
+        self.into()
     }
 
     /// The noun after the person slot.
@@ -76,30 +84,16 @@ impl PromptTemplate {
     }
 }
 
-impl fmt::Display for PromptTemplate {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
+fn unknown_template(s: &str) -> Error {
+    Error::invalid(format!(
+        "unknown prompt template {s:?} (expected {})",
+        pdnav_core::names::alternatives::<PromptTemplate>()
+    ))
 }
 
-impl FromStr for PromptTemplate {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self> {
-        PromptTemplate::ALL
-            .into_iter()
-            .find(|t| t.name() == s)
-            .ok_or_else(|| {
-                Error::invalid(format!(
-                    "unknown prompt template {s:?} (expected paper, authors-train or authors-test)"
-                ))
-            })
-    }
-}
-
-/// A slot of the sentence. [`Attribute::ALL`] is in the authors' order (their attribute
-/// dictionary sorted by key), which fixes the order of [`Profile::training_variants`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+/// A slot of the sentence. The variants are in the authors' order (their attribute dictionary
+/// sorted by key), which fixes the order of [`Profile::training_variants`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, strum::VariantArray)]
 #[serde(rename_all = "kebab-case")]
 pub enum Attribute {
     Action,
@@ -108,17 +102,6 @@ pub enum Attribute {
     Environment,
     Mounted,
     Person,
-}
-
-impl Attribute {
-    pub const ALL: [Attribute; 6] = [
-        Attribute::Action,
-        Attribute::Annotation,
-        Attribute::Device,
-        Attribute::Environment,
-        Attribute::Mounted,
-        Attribute::Person,
-    ];
 }
 
 /// The attributes a prompt names; a slot holding [`UNKNOWN`] is not known.
@@ -186,10 +169,11 @@ impl Profile {
         }
     }
 
-    /// The attributes with a value, in [`Attribute::ALL`] order.
+    /// The attributes with a value, in [`Attribute`]'s order.
     pub fn known(&self) -> Vec<Attribute> {
-        Attribute::ALL
-            .into_iter()
+        Attribute::VARIANTS
+            .iter()
+            .copied()
             .filter(|&a| self.get(a) != UNKNOWN)
             .collect()
     }
@@ -221,7 +205,7 @@ impl Profile {
 
     /// Every subset of the known attributes replaced by "unknown": 2^k distinct profiles for k
     /// known attributes. Authors' order: all unknown first, fully known last, the first
-    /// attribute of [`Attribute::ALL`] varying slowest.
+    /// attribute of [`Attribute`]'s order varying slowest.
     pub fn training_variants(&self) -> Vec<Profile> {
         let known = self.known();
         (0..1usize << known.len())

@@ -7,9 +7,7 @@
 //! velocity and angular-velocity labels derived from it, metadata for the text prompt, and the
 //! provenance of every number: files, calibration, and each repair made to the input.
 
-use std::fmt;
 use std::path::PathBuf;
-use std::str::FromStr;
 
 use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::geometry::rotate_series;
@@ -27,8 +25,26 @@ pub const RECORDING_RATE_HZ: f64 = pdnav_core::signal::SAMPLE_RATE_HZ;
 pub const GRID_TOLERANCE_S: f64 = 1e-5;
 
 /// Where the orientation that rotates the IMU into the world frame comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(
+    serialize_all = "kebab-case",
+    parse_err_ty = Error,
+    parse_err_fn = unknown_orientation_source
+)]
 pub enum OrientationSource {
     /// The phone's own sensor fusion (Android game rotation vector, iOS CoreMotion attitude),
     /// turned about z at the first ground-truth sample so that its heading matches the
@@ -40,37 +56,17 @@ pub enum OrientationSource {
 }
 
 impl OrientationSource {
-    pub const ALL: [OrientationSource; 2] =
-        [OrientationSource::Device, OrientationSource::GroundTruth];
-
     /// The command-line / JSON name.
     pub fn name(self) -> &'static str {
-        match self {
-            OrientationSource::Device => "device",
-            OrientationSource::GroundTruth => "ground-truth",
-        }
+        self.into()
     }
 }
 
-impl fmt::Display for OrientationSource {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for OrientationSource {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self> {
-        OrientationSource::ALL
-            .into_iter()
-            .find(|o| o.name() == s)
-            .ok_or_else(|| {
-                Error::invalid(format!(
-                    "unknown orientation source {s:?} (expected device or ground-truth)"
-                ))
-            })
-    }
+fn unknown_orientation_source(s: &str) -> Error {
+    Error::invalid(format!(
+        "unknown orientation source {s:?} (expected {})",
+        pdnav_core::names::alternatives::<OrientationSource>()
+    ))
 }
 
 /// Ground truth on the recording's grid, with the labels the network is trained on.
@@ -386,15 +382,14 @@ impl Recording {
     /// were rotated into: turned about z by the heading of `R(t) · R_gt(t)⁻¹`, with `R` =
     /// [`Recording::orientation`]. These are the training labels. With the ground-truth
     /// orientation source the two frames are one and the labels are the ground truth's own; with
-    /// the device's fused orientation its heading drifts away from the ground truth's (CoreMotion
-    /// on OxIOD's handheld/data1: up to 250° in 4 min), and labels left in the ground-truth frame
-    /// would contradict the input they are paired with.
+    /// the device's fused orientation its heading drifts away from the ground truth's, and labels
+    /// left in the ground-truth frame would contradict the input they are paired with.
     ///
     /// Only the heading is turned: both world frames are gravity-aligned, so they differ by a
     /// rotation about z. The tilt left in `R · R_gt⁻¹` is the offset between the ground truth's
     /// body (OxIOD: the Vicon markers) and the IMU axes plus attitude error; turning by it too
-    /// leaked horizontal motion into the vertical labels (1.2–1.7 m of integrated z on OxIOD's
-    /// trolleys against ±0.05 m in Vicon), which a model then learned as vertical drift.
+    /// would leak horizontal motion into the vertical labels, which a model learns as vertical
+    /// drift.
     pub fn labels_in_input_frame(&self) -> Option<Labels> {
         let gt = self.ground_truth.as_ref()?;
         if self.orientation_source == OrientationSource::GroundTruth {

@@ -22,9 +22,8 @@ pub struct RestDetector {
 }
 
 impl Default for RestDetector {
-    /// 1 s, 0.1 m/s², 0.05 rad/s. On every OxIOD recording (`oxiod_real.rs`) these flag 69 % of
-    /// the samples at rest (80–94 % on the trolleys, few in a standing walker's trembling hand)
-    /// and none of 240,000 moving ones.
+    /// 1 s, 0.1 m/s², 0.05 rad/s: loose enough for a phone lying still, tight enough that no
+    /// walking passes (`oxiod_real.rs` checks both on the real recordings).
     fn default() -> Self {
         RestDetector {
             window: 100,

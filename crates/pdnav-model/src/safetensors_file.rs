@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 
 use burn::prelude::*;
 use burn::tensor::{bf16, f16};
-use pdnav_core::{Error, Result};
 use safetensors::{Dtype, SafeTensors};
+
+use crate::{Error, Result};
 
 /// The raw bytes of a safetensors file (parsed by [`SafetensorsBytes::parse`], which borrows
 /// them).
@@ -18,10 +19,7 @@ pub(crate) struct SafetensorsBytes {
 
 impl SafetensorsBytes {
     pub(crate) fn read(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bytes = std::fs::read(path).map_err(Error::io(path))?;
         Ok(Self {
             path: path.to_path_buf(),
             bytes,
@@ -29,10 +27,8 @@ impl SafetensorsBytes {
     }
 
     pub(crate) fn parse(&self) -> Result<SafetensorsFile<'_>> {
-        let tensors = SafeTensors::deserialize(&self.bytes).map_err(|e| Error::File {
-            path: self.path.clone(),
-            msg: format!("not a safetensors file: {e}"),
-        })?;
+        let tensors = SafeTensors::deserialize(&self.bytes)
+            .map_err(|e| Error::bad_file(&self.path, format!("not a safetensors file: {e}")))?;
         Ok(SafetensorsFile {
             path: &self.path,
             tensors,
@@ -56,12 +52,9 @@ impl SafetensorsFile<'_> {
         self.tensors.names()
     }
 
-    /// An error about this file.
-    pub(crate) fn error(&self, msg: String) -> Error {
-        Error::File {
-            path: self.path.to_path_buf(),
-            msg,
-        }
+    /// A problem of this file as a whole.
+    pub(crate) fn error(&self, problem: String) -> Error {
+        Error::bad_file(self.path, problem)
     }
 
     /// The tensor `name`, which must have exactly `shape` (the checkpoint's layout).
@@ -71,16 +64,22 @@ impl SafetensorsFile<'_> {
         shape: [usize; D],
         device: &Device,
     ) -> Result<Tensor<D>> {
-        let view = self.tensors.tensor(name).map_err(|_| {
-            self.error(format!(
-                "tensor `{name}` is missing (the model expects shape {shape:?})"
-            ))
-        })?;
+        let view = self
+            .tensors
+            .tensor(name)
+            .map_err(|_| Error::MissingTensor {
+                path: self.path.to_path_buf(),
+                tensors: vec![name.to_string()],
+                context: format!("the model expects shape {shape:?}"),
+            })?;
         if view.shape() != shape {
-            return Err(self.error(format!(
-                "tensor `{name}` has shape {:?} in the file, the model expects {shape:?}",
-                view.shape()
-            )));
+            return Err(Error::WeightShapeMismatch {
+                path: self.path.to_path_buf(),
+                tensor: name.to_string(),
+                expected: shape.to_vec(),
+                actual: view.shape().to_vec(),
+                others: 0,
+            });
         }
         let bytes = view.data();
         let values: Vec<f32> = match view.dtype() {

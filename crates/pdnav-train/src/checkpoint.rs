@@ -2,14 +2,14 @@
 //!
 //! ```text
 //! RUN/
-//!   config.toml, config.json      the run configuration
+//!   run.toml, run.json            the run configuration
 //!   metrics.jsonl                 training and validation records
 //!   checkpoints/last/             model.safetensors, config.json (the model's), optimizer.bpk,
 //!                                 state.json [, ema/ model.safetensors + config.json]
 //!   checkpoints/best/             model.safetensors, config.json, best.json
 //! ```
 //!
-//! Each checkpoint folder is written beside its place and renamed into it ([`crate::atomic`]).
+//! Each checkpoint folder is written beside its place and renamed into it ([`pdnav_core::io::atomic`]).
 //! `state.json` holds what a resume needs besides the weights: the step, the schedule's state,
 //! the best metric, the task's own state (e.g. the KL controller) and the parameter ids that key
 //! the optimiser state.
@@ -19,20 +19,19 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use pdnav_core::io::atomic::recover_dir;
+use pdnav_core::io::json::{read_json, write_json};
+
 use crate::schedule::LrSchedule;
 use crate::{Error, Result};
 
 /// Version of `state.json`; other versions are refused.
 pub const STATE_FORMAT: u32 = 1;
-pub const CHECKPOINTS_DIR: &str = "checkpoints";
-pub const LAST: &str = "last";
-pub const BEST: &str = "best";
+pub use pdnav_model::model_folder::{RunFolder, BEST, CHECKPOINTS_DIR, LAST, MODEL_FILE};
 pub const STATE_FILE: &str = "state.json";
 pub const BEST_FILE: &str = "best.json";
 pub const OPTIMIZER_FILE: &str = "optimizer.bpk";
 pub const EMA_DIR: &str = "ema";
-/// The weights file of a saved model.
-pub const MODEL_FILE: &str = "model.safetensors";
 
 /// The best validation so far.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -63,7 +62,7 @@ pub struct TrainState {
     /// Whether the run has ended (all steps done or stopped early).
     pub finished: bool,
     pub stopped_early: bool,
-    /// Parameter ids by path (see [`crate::param_ids`]).
+    /// Parameter ids by path (see [`pdnav_model::pedestrian_diffusion::param_ids`]).
     pub param_ids: BTreeMap<String, u64>,
     /// The task's own state.
     #[serde(default)]
@@ -72,13 +71,7 @@ pub struct TrainState {
 
 impl TrainState {
     pub fn read(path: &Path) -> Result<TrainState> {
-        let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
-        let state: TrainState = serde_json::from_str(&text).map_err(|e| {
-            Error::checkpoint(
-                path,
-                format!("state.json does not parse (line {}): {e}", e.line()),
-            )
-        })?;
+        let state: TrainState = read_json(path)?;
         if state.format != STATE_FORMAT {
             return Err(Error::checkpoint(
                 path,
@@ -92,76 +85,23 @@ impl TrainState {
     }
 
     pub fn write(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::invalid(format!("cannot serialise the training state: {e}")))?;
-        crate::atomic::write_file(path, text.as_bytes())
+        Ok(write_json(path, self)?)
     }
 }
 
-/// Paths of a run folder.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RunDir {
-    pub root: PathBuf,
-}
-
-impl RunDir {
-    pub fn new(root: impl Into<PathBuf>) -> RunDir {
-        RunDir { root: root.into() }
-    }
-
-    pub fn checkpoints(&self) -> PathBuf {
-        self.root.join(CHECKPOINTS_DIR)
-    }
-
-    pub fn last(&self) -> PathBuf {
-        self.checkpoints().join(LAST)
-    }
-
-    pub fn best(&self) -> PathBuf {
-        self.checkpoints().join(BEST)
-    }
-
-    /// The checkpoint `last` after recovering an interrupted swap, if there is one.
-    pub fn existing_last(&self) -> Result<Option<PathBuf>> {
-        let last = self.last();
-        crate::atomic::recover_dir(&last)?;
-        crate::atomic::recover_dir(&self.best())?;
-        Ok(last.join(STATE_FILE).is_file().then_some(last))
-    }
-}
-
-/// The model folder a user names: a saved model itself (holding `model.safetensors`), or a run
-/// folder (its best checkpoint, else its last one).
-pub fn resolve_model_dir(path: &Path) -> Result<PathBuf> {
-    if path.join(MODEL_FILE).is_file() {
-        return Ok(path.to_path_buf());
-    }
-    let run = RunDir::new(path);
-    for candidate in [run.best(), run.last()] {
-        crate::atomic::recover_dir(&candidate)?;
-        if candidate.join(MODEL_FILE).is_file() {
-            return Ok(candidate);
-        }
-    }
-    Err(Error::checkpoint(
-        path,
-        format!(
-            "no {MODEL_FILE} here nor in {CHECKPOINTS_DIR}/{BEST} or {CHECKPOINTS_DIR}/{LAST} \
-             (give a model folder or a training run folder)"
-        ),
-    ))
+/// The checkpoint `last` of a run folder after recovering an interrupted swap, if there is one.
+pub fn existing_last(run: &RunFolder) -> Result<Option<PathBuf>> {
+    let last = run.last();
+    recover_dir(&last)?;
+    recover_dir(&run.best())?;
+    Ok(last.join(STATE_FILE).is_file().then_some(last))
 }
 
 /// `best.json` beside the best weights.
 pub fn write_best(dir: &Path, best: &BestRecord) -> Result<()> {
-    let text = serde_json::to_string_pretty(best)
-        .map_err(|e| Error::invalid(format!("cannot serialise the best record: {e}")))?;
-    crate::atomic::write_file(&dir.join(BEST_FILE), text.as_bytes())
+    Ok(write_json(&dir.join(BEST_FILE), best)?)
 }
 
 pub fn read_best(dir: &Path) -> Result<BestRecord> {
-    let path = dir.join(BEST_FILE);
-    let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
-    serde_json::from_str(&text)
-        .map_err(|e| Error::checkpoint(&path, format!("best.json does not parse: {e}")))
+    Ok(read_json(&dir.join(BEST_FILE))?)
 }

@@ -1,5 +1,5 @@
 //! The run configuration: one TOML file with `[data]`, `[model]`, `[train]` (and `[vae]` for the
-//! VAE pre-training), written beside the checkpoints as `config.toml` and `config.json`.
+//! VAE pre-training), written into the run folder as [`RUN_TOML`] and [`RUN_JSON`].
 //!
 //! Every table refuses unknown keys, so that a typo (`lerning_rate`) is an error naming the key
 //! and its line instead of a setting silently left at its default.
@@ -7,12 +7,16 @@
 use std::path::{Path, PathBuf};
 
 use pdnav_data::prompt::{PromptTemplate, VariantWeighting};
+use pdnav_data::sources::SourceConfig;
 use pdnav_data::windows::{WindowFrame, TRAIN_STRIDE, WINDOW_LENGTH};
-use pdnav_data::OrientationSource;
 use serde::{Deserialize, Serialize};
 
 use crate::grad_clip::ClipScope;
 use crate::{Error, Result};
+
+/// The run configuration as a run folder keeps it: TOML (usable as `--config` again) and JSON.
+pub const RUN_TOML: &str = "run.toml";
+pub const RUN_JSON: &str = "run.json";
 
 /// The authors' learning rate.
 pub const DEFAULT_LR: f64 = 1e-4;
@@ -97,14 +101,12 @@ impl RunConfig {
         self.vae.validate("vae")
     }
 
-    /// Writes `config.toml` and `config.json` into `dir`.
+    /// Writes [`RUN_TOML`] and [`RUN_JSON`] into `dir`.
     pub fn write_beside(&self, dir: &Path) -> Result<()> {
         let toml_text = toml::to_string_pretty(self)
             .map_err(|e| Error::invalid(format!("cannot write the configuration as TOML: {e}")))?;
-        crate::atomic::write_file(&dir.join("config.toml"), toml_text.as_bytes())?;
-        let json = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::invalid(format!("cannot write the configuration as JSON: {e}")))?;
-        crate::atomic::write_file(&dir.join("config.json"), json.as_bytes())
+        pdnav_core::io::atomic::write_file(&dir.join(RUN_TOML), toml_text.as_bytes())?;
+        Ok(pdnav_core::io::json::write_json(&dir.join(RUN_JSON), self)?)
     }
 }
 
@@ -219,108 +221,6 @@ pub enum StandardizationChoice {
     Paper,
     /// Computed from the training windows (see `pdnav_data::windows::Standardization`).
     Dataset,
-}
-
-/// The kind of a data source: a dataset loader, or the built-in simulator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SourceKind {
-    /// Simulated recordings, written into `root` (RIDI layout) when not there yet.
-    Simulator,
-    Oxiod,
-    Ridi,
-    Ronin,
-    Tlio,
-    Euroc,
-    Phone,
-}
-
-impl SourceKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            SourceKind::Simulator => "simulator",
-            SourceKind::Oxiod => "oxiod",
-            SourceKind::Ridi => "ridi",
-            SourceKind::Ronin => "ronin",
-            SourceKind::Tlio => "tlio",
-            SourceKind::Euroc => "euroc",
-            SourceKind::Phone => "phone",
-        }
-    }
-
-    /// Whether the dataset ships split lists that `pdnav_data` reads.
-    pub fn has_split_lists(self) -> bool {
-        matches!(
-            self,
-            SourceKind::Simulator | SourceKind::Ridi | SourceKind::Ronin | SourceKind::Tlio
-        )
-    }
-}
-
-/// One `[[data.sources]]` entry.
-///
-/// Each split is either the dataset's own split list (the default where it has one) or explicit
-/// `train` / `val` / `test` paths relative to `root` (files or sequence folders; an OxIOD folder
-/// stands for every `imuN.csv` + `viN.csv` pair in it).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SourceConfig {
-    pub kind: SourceKind,
-    pub root: PathBuf,
-    /// Orientation that rotates the IMU into the world frame; the dataset's default if absent.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub orientation: Option<OrientationSource>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub train: Option<Vec<PathBuf>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub val: Option<Vec<PathBuf>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub test: Option<Vec<PathBuf>>,
-    /// Simulator only: minutes of data to simulate.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub minutes: Option<f64>,
-    /// Simulator only: the simulation's seed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub seed: Option<u64>,
-}
-
-impl SourceConfig {
-    /// A source with its dataset's split lists and default orientation.
-    pub fn new(kind: SourceKind, root: impl Into<PathBuf>) -> SourceConfig {
-        SourceConfig {
-            kind,
-            root: root.into(),
-            orientation: None,
-            train: None,
-            val: None,
-            test: None,
-            minutes: None,
-            seed: None,
-        }
-    }
-
-    fn validate(&self) -> Result<()> {
-        if self.kind != SourceKind::Simulator && (self.minutes.is_some() || self.seed.is_some()) {
-            return Err(Error::invalid(format!(
-                "`minutes` and `seed` are simulator settings, not {} ones",
-                self.kind.name()
-            )));
-        }
-        if !self.kind.has_split_lists() && self.train.is_none() {
-            return Err(Error::invalid(format!(
-                "{} has no split lists: give `train = [...]` (and `val`, `test`) paths relative to root",
-                self.kind.name()
-            )));
-        }
-        if let Some(m) = self.minutes {
-            if !(m.is_finite() && m > 0.0) {
-                return Err(Error::invalid(format!(
-                    "simulator minutes must be positive, got {m}"
-                )));
-            }
-        }
-        Ok(())
-    }
 }
 
 /// `[model]`: a named preset, its objective and overrides of any of its settings.
@@ -606,13 +506,13 @@ sources = [{ kind = "oxiod", root = "ox" }]
         let d = tempfile::tempdir().unwrap();
         c.write_beside(d.path()).unwrap();
         let back = RunConfig::parse(
-            &std::fs::read_to_string(d.path().join("config.toml")).unwrap(),
-            Path::new("config.toml"),
+            &std::fs::read_to_string(d.path().join(RUN_TOML)).unwrap(),
+            Path::new(RUN_TOML),
         )
         .unwrap();
         assert_eq!(back, c);
         let json: RunConfig =
-            serde_json::from_str(&std::fs::read_to_string(d.path().join("config.json")).unwrap())
+            serde_json::from_str(&std::fs::read_to_string(d.path().join(RUN_JSON)).unwrap())
                 .unwrap();
         assert_eq!(json, c);
     }
@@ -629,6 +529,6 @@ sources = [{ kind = "oxiod", root = "ox" }]
         let run = d.path().join("elsewhere/run");
         std::fs::create_dir_all(&run).unwrap();
         c.write_beside(&run).unwrap();
-        assert_eq!(RunConfig::load(&run.join("config.toml")).unwrap(), c);
+        assert_eq!(RunConfig::load(&run.join(RUN_TOML)).unwrap(), c);
     }
 }

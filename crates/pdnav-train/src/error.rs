@@ -5,9 +5,12 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A numerical or model failure (pdnav-core, pdnav-model).
+    /// A numerical failure (pdnav-core).
     #[error(transparent)]
     Core(#[from] pdnav_core::Error),
+    /// A model failure (pdnav-model).
+    #[error(transparent)]
+    Model(#[from] pdnav_model::Error),
     /// A data loading failure (pdnav-data).
     #[error(transparent)]
     Data(#[from] pdnav_data::Error),
@@ -17,12 +20,15 @@ pub enum Error {
     /// A checkpoint that is missing, corrupt or does not fit the model.
     #[error("checkpoint {}: {msg}", path.display())]
     Checkpoint { path: PathBuf, msg: String },
-    /// An I/O failure on a named file.
-    #[error("{}: {source}", path.display())]
+    /// An I/O failure on a named file (the OS error printed, not chained).
+    #[error("{}: {cause}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
+    /// The caller's cancellation flag stopped the run after saving a checkpoint.
+    #[error("interrupted at step {step}; the checkpoint in {} holds it: continue with --resume", run.display())]
+    Interrupted { step: usize, run: PathBuf },
     /// Invalid settings or inputs built in memory.
     #[error("{0}")]
     Invalid(String),
@@ -51,9 +57,9 @@ impl Error {
 
     /// An I/O error mapper naming `path`.
     pub fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-        move |source| Error::Io {
+        move |cause| Error::Io {
             path: path.to_path_buf(),
-            source,
+            cause,
         }
     }
 }

@@ -11,7 +11,7 @@ use burn::optim::GradientsParams;
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::trainer::scalar;
+use crate::loss_value::scalar;
 use crate::Result;
 
 /// Which norm `clip` bounds.

@@ -1,34 +1,27 @@
-//! pdnav-train: training, inference, evaluation and reports.
+//! pdnav-train: the training engine and its tasks.
 //!
-//! * [`config`]: the run's TOML configuration; [`sources`] and [`samples`]: the data sets of a
-//!   run, their windows and seeded batches;
-//! * [`trainer`]: the training loop shared by the VAE pre-training ([`vae_task`]) and PD, with
-//!   its [`schedule`], [`ema`], [`checkpoint`]s and [`metrics_log`];
-//! * [`inference`]: a recording through a trained model to dense velocity and a trajectory;
-//! * [`evaluation`]: the paper's tables for any data, as a [`report`];
-//! * [`demo`]: the whole pipeline on simulated (and real) data, its two model trainings run
-//!   [`side_by_side`].
+//! * [`config`]: the run's TOML configuration (its `[data] sources` are `pdnav_data::sources`);
+//!   [`batches`]: a run's windows and seeded batches;
+//! * [`trainer`]: the training loop shared by the VAE pre-training ([`vae_task`]) and PD
+//!   ([`pd_task`]), with its [`schedule`], [`ema`], [`grad_clip`], [`checkpoint`]s,
+//!   [`metrics_log`] and derived [`seed`]s; [`pipeline`] runs a configuration through it.
+//!
+//! The training loop is hand-written: burn-train's `Learner` has no resumable schedule state,
+//! per-stream derived seeds or the validation the paper's selection needs.
 
-pub mod atomic;
+pub mod batches;
 pub mod checkpoint;
 pub mod config;
-pub mod demo;
 pub mod ema;
 pub mod error;
-pub mod evaluation;
 pub mod grad_clip;
-pub mod inference;
-pub mod interrupt;
+pub mod loss_value;
 pub mod metrics_log;
 pub mod model_config;
 pub mod pd_task;
 pub mod pipeline;
-pub mod report;
-pub mod samples;
 pub mod schedule;
 pub mod seed;
-pub mod side_by_side;
-pub mod sources;
 pub mod trainer;
 pub mod vae_task;
 pub mod weights;

@@ -60,7 +60,7 @@ impl MetricsLog {
         if !text.is_empty() {
             text.push('\n');
         }
-        crate::atomic::write_file(&path, text.as_bytes())?;
+        pdnav_core::io::atomic::write_file(&path, text.as_bytes())?;
         let file = OpenOptions::new()
             .append(true)
             .open(&path)

@@ -8,62 +8,19 @@
 use std::path::Path;
 
 use burn::prelude::*;
-use pdnav_data::prompt::PromptTemplate;
-use pdnav_data::windows::{WindowFrame, CHANNELS};
-use pdnav_data::OrientationSource;
+use pdnav_data::windows::CHANNELS;
+use pdnav_model::model_folder::{ModelKind, TrainingInfo};
 use pdnav_model::pedestrian_diffusion::{load_pd, save_pd, PdConfig, PedestrianDiffusion};
 use pdnav_model::vae::VaeEncoder;
 use rand::rngs::StdRng;
 use rand::SeedableRng;
-use serde::{Deserialize, Serialize};
 
-use crate::samples::SampleBatch;
+use crate::batches::SampleBatch;
 use crate::trainer::{StepLoss, Task, Validation};
 use crate::{Error, Result};
 
-/// The task name recorded in PD checkpoints.
-pub const PD_KIND: &str = "pd";
 /// Sample period of the windows (s).
 const DT_S: f64 = 0.01;
-
-/// The file beside a PD checkpoint's weights that says how it was trained.
-pub const TRAINING_INFO_FILE: &str = "training.json";
-
-/// What inference needs to know of the training data: its prompts (for the "unknown" condition,
-/// the average over the training profiles), the prompt template and the orientation source the
-/// IMU was rotated with.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TrainingInfo {
-    pub datasets: Vec<String>,
-    /// The orientation source of every training source, when they all share one.
-    pub orientation: Option<OrientationSource>,
-    pub prompt_template: PromptTemplate,
-    /// The distinct profile sentences of the training recordings.
-    pub training_prompts: Vec<String>,
-    /// The frame of the windows (world for models trained before it was recorded).
-    #[serde(default)]
-    pub frame: WindowFrame,
-}
-
-impl TrainingInfo {
-    /// Reads `training.json` from a model folder; `None` if the folder has none.
-    pub fn read(dir: &Path) -> Result<Option<TrainingInfo>> {
-        let path = dir.join(TRAINING_INFO_FILE);
-        if !path.is_file() {
-            return Ok(None);
-        }
-        let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
-        serde_json::from_str(&text)
-            .map(Some)
-            .map_err(|e| Error::checkpoint(&path, format!("does not parse: {e}")))
-    }
-
-    fn write(&self, dir: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::invalid(format!("cannot serialise the training info: {e}")))?;
-        crate::atomic::write_file(&dir.join(TRAINING_INFO_FILE), text.as_bytes())
-    }
-}
 
 /// The PD training task.
 #[derive(Debug)]
@@ -107,7 +64,7 @@ impl Task for PdTask {
     type Model = PedestrianDiffusion;
 
     fn kind(&self) -> &'static str {
-        PD_KIND
+        ModelKind::Pd.name()
     }
 
     fn init(&self, device: &Device) -> Result<PedestrianDiffusion> {
@@ -161,7 +118,7 @@ impl Task for PdTask {
 
     fn save(&self, model: &PedestrianDiffusion, dir: &Path) -> Result<()> {
         save_pd(dir, model, &self.config)?;
-        self.info.write(dir)
+        Ok(self.info.write(dir)?)
     }
 
     fn load(&self, dir: &Path, device: &Device) -> Result<PedestrianDiffusion> {

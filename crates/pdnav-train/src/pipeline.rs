@@ -13,13 +13,13 @@ use pdnav_data::OrientationSource;
 use pdnav_model::pedestrian_diffusion::PdConfig;
 use pdnav_model::vae::VaeEncoder;
 
+use crate::batches::{SampleBatch, TrainingSet, ValidationSet};
 use crate::config::RunConfig;
-use crate::pd_task::TrainingInfo;
-use crate::samples::{SampleBatch, TrainingSet, ValidationSet};
-use crate::sources::{load_split, prepare, RunSplit, SourcedRecording};
 use crate::trainer::{train, TrainOptions, TrainOutcome};
 use crate::vae_task::{load_vae_encoder, VaeTask};
 use crate::{model_config, Error, Result};
+use pdnav_data::sources::{load_split, prepare, RunSplit, SourceKind, SourcedRecording};
+use pdnav_model::model_folder::{resolve_model_dir, TrainingInfo};
 
 /// Folder of the VAE pre-training inside a run folder.
 pub const VAE_RUN_DIR: &str = "vae";
@@ -57,7 +57,7 @@ pub fn prepare_data(config: &RunConfig, batch: usize, verbose: bool) -> Result<P
             .data
             .sources
             .iter()
-            .any(|s| s.kind == crate::config::SourceKind::Simulator)
+            .any(|s| s.kind == SourceKind::Simulator)
     {
         eprintln!();
     }
@@ -206,13 +206,13 @@ fn pretrained_encoder(
         Some(path) => path.clone(),
         None => {
             let dir = run_dir.join(VAE_RUN_DIR);
-            if crate::checkpoint::resolve_model_dir(&dir).is_err() {
+            if resolve_model_dir(&dir).is_err() {
                 return Ok(None);
             }
             dir
         }
     };
-    let dir = crate::checkpoint::resolve_model_dir(&candidate)?;
+    let dir = resolve_model_dir(&candidate)?;
     let (vae, encoder) = load_vae_encoder(&dir, &Device::flex())?;
     if vae.vae != model.vae {
         return Err(Error::checkpoint(
@@ -238,22 +238,22 @@ fn pretrained_encoder(
 
 /// Writes the configuration into a fresh run folder, or checks it against a resumed one's.
 fn start_run(config: &RunConfig, dir: &Path, resume: bool) -> Result<()> {
-    let saved = dir.join("config.json");
+    let saved = dir.join(crate::config::RUN_JSON);
     if resume && saved.is_file() {
-        let text = std::fs::read_to_string(&saved).map_err(Error::io(&saved))?;
-        let before: RunConfig = serde_json::from_str(&text)
-            .map_err(|e| Error::config(&saved, format!("does not parse: {e}")))?;
+        let before: RunConfig = pdnav_core::io::json::read_json(&saved)?;
         if before != *config {
             return Err(Error::config(
                 &saved,
                 "the run was started with another configuration; resume it with the same file \
-                 (see this config.json / config.toml)",
+                 (see run.json / run.toml there)",
             ));
         }
         return Ok(());
     }
     if !resume {
-        if let Some(last) = crate::checkpoint::RunDir::new(dir).existing_last()? {
+        if let Some(last) =
+            crate::checkpoint::existing_last(&pdnav_model::model_folder::RunFolder::new(dir))?
+        {
             return Err(Error::checkpoint(
                 &last,
                 "the run folder already holds a checkpoint: pass --resume to continue it, or \

@@ -2,7 +2,7 @@
 //! the first stage, then optionally a second stage whose rate is cut on validation plateaus.
 //!
 //! The authors' Lightning run computed the cosine's length from `max_epochs = -1`, so after the
-//! warm-up their rate flipped between two values every step (official code §0.4); here the
+//! warm-up their rate flipped between two values every step (docs/MODEL.md, authors' code §4); here the
 //! length is the number of steps the run really takes. The state is plain serde data so that a
 //! resumed run continues the same curve.
 

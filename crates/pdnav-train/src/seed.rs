@@ -2,6 +2,8 @@
 //! prompts, diffusion noise, ...) and per index (epoch or step), so that any step's randomness can
 //! be recreated on its own, which is what makes a resumed run identical to an uninterrupted one.
 
+use pdnav_core::random::SplitMix64;
+
 /// What a derived seed is used for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stream {
@@ -19,16 +21,8 @@ pub enum Stream {
 /// A seed for (`seed`, `stream`, `index`), mixed with SplitMix64 so that neighbouring indices
 /// give unrelated streams.
 pub fn derive_seed(seed: u64, stream: Stream, index: u64) -> u64 {
-    let mut x = splitmix(seed ^ splitmix(stream as u64));
-    x = splitmix(x ^ index);
-    x
-}
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    let mix = SplitMix64::mix;
+    mix(mix(seed ^ mix(stream as u64)) ^ index)
 }
 
 #[cfg(test)]

@@ -8,6 +8,8 @@
 //! resumed run continues the uninterrupted one.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use burn::grad_clipping::GradientClippingConfig;
@@ -17,16 +19,18 @@ use burn::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
 use pdnav_model::pedestrian_diffusion::{param_ids, restore_param_ids};
 
+use crate::batches::{SampleBatch, TrainingSet};
 use crate::checkpoint::{
-    write_best, BestRecord, RunDir, TrainState, EMA_DIR, OPTIMIZER_FILE, STATE_FILE, STATE_FORMAT,
+    existing_last, write_best, BestRecord, RunFolder, TrainState, EMA_DIR, OPTIMIZER_FILE,
+    STATE_FILE, STATE_FORMAT,
 };
 use crate::config::TrainConfig;
 use crate::grad_clip::{clip_global_norm, ClipScope};
+use crate::loss_value::scalar;
 use crate::metrics_log::{MetricsLog, MetricsRecord};
-use crate::samples::{SampleBatch, TrainingSet};
 use crate::schedule::LrSchedule;
 use crate::seed::{derive_seed, Stream};
-use crate::{ema, interrupt, Error, Result};
+use crate::{ema, Error, Result};
 
 /// A training loss: the scalar to minimise and named parts for the log.
 pub struct StepLoss {
@@ -87,8 +91,11 @@ pub struct TrainOptions {
     pub resume: bool,
     /// Show a progress bar.
     pub progress: bool,
-    /// Stop (saving a checkpoint, as Ctrl-C does) once this many steps are done.
+    /// Stop (saving a checkpoint) once this many steps are done.
     pub stop_after: Option<usize>,
+    /// Raised by the caller (e.g. on Ctrl-C): the loop saves a checkpoint at the end of the
+    /// current step and returns [`Error::Interrupted`].
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 /// How a run ended.
@@ -98,7 +105,7 @@ pub struct TrainOutcome {
     pub steps: usize,
     pub total_steps: usize,
     pub best: Option<BestRecord>,
-    /// Interrupted (Ctrl-C or `stop_after`): resume to continue.
+    /// Stopped by `stop_after` before the end: resume to continue.
     pub interrupted: bool,
     pub stopped_early: bool,
     /// Wall time of this invocation.
@@ -125,11 +132,11 @@ pub fn train<T: Task>(
     options: &TrainOptions,
 ) -> Result<TrainOutcome> {
     let started = Instant::now();
-    let run = RunDir::new(run_dir);
+    let run = RunFolder::new(run_dir);
     let device = Device::flex().autodiff();
     let inner = Device::flex();
     let mut optim = optimizer(config);
-    let (mut model, mut state, mut average) = match (options.resume, run.existing_last()?) {
+    let (mut model, mut state, mut average) = match (options.resume, existing_last(&run)?) {
         (true, Some(last)) => {
             let (model, state, average, restored) = resume(task, &last, config, &device, &inner)?;
             optim = optim.load_record(restored);
@@ -174,7 +181,6 @@ pub fn train<T: Task>(
     let total = state.schedule.total_steps();
     let per_epoch = train.batches_per_epoch(config.batch);
     let bar = progress_bar(options.progress, total, state.step, task.kind());
-    interrupt::install();
     let start_step = state.step;
     let mut interrupted = false;
 
@@ -188,7 +194,12 @@ pub fn train<T: Task>(
         let value = scalar(&loss.total)?;
         if !value.is_finite() {
             return Err(Error::invalid(format!(
-                "training loss is {value} at step {step} (lr {lr:.3e}); the last checkpoint is intact"
+                "training loss is {value} at step {step} (lr {lr:.3e}); {}",
+                if state.step > 0 && existing_last(&run)?.is_some() {
+                    "the last checkpoint is intact: lower the learning rate and --resume"
+                } else {
+                    "no checkpoint was saved yet: lower the learning rate and start again"
+                }
             )));
         }
         let mut grads = GradientsParams::from_grads(loss.total.backward(), &model);
@@ -255,7 +266,7 @@ pub fn train<T: Task>(
                     metric: v.metric,
                     parts: v.parts,
                 };
-                crate::atomic::replace_dir(&run.best(), |dir| {
+                pdnav_core::io::atomic::replace_dir(&run.best(), |dir| {
                     task.save(&evaluated, dir)?;
                     write_best(dir, &best)
                 })?;
@@ -281,8 +292,11 @@ pub fn train<T: Task>(
         if state.step == total {
             state.finished = true;
         }
-        let stop_requested =
-            interrupt::requested() || options.stop_after.is_some_and(|s| state.step >= s);
+        let cancelled = options
+            .cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::SeqCst));
+        let stop_requested = cancelled || options.stop_after.is_some_and(|s| state.step >= s);
         if validated
             || state.finished
             || stop_requested
@@ -290,9 +304,15 @@ pub fn train<T: Task>(
         {
             save_last(task, &run, &model, average.as_ref(), &optim, &mut state)?;
         }
+        if cancelled && !state.finished {
+            bar.finish_and_clear();
+            return Err(Error::Interrupted {
+                step: state.step,
+                run: run_dir.to_path_buf(),
+            });
+        }
         if stop_requested && !state.finished {
             interrupted = true;
-            interrupt::clear();
             say(
                 &bar,
                 options,
@@ -384,14 +404,14 @@ fn resume<T: Task>(
 
 fn save_last<T: Task>(
     task: &T,
-    run: &RunDir,
+    run: &RunFolder,
     model: &T::Model,
     average: Option<&T::Model>,
     optim: &ModuleOptimizer,
     state: &mut TrainState,
 ) -> Result<()> {
     state.task_state = task.state();
-    crate::atomic::replace_dir(&run.last(), |dir| {
+    pdnav_core::io::atomic::replace_dir(&run.last(), |dir| {
         task.save(model, dir)?;
         if let Some(avg) = average {
             task.save(avg, &dir.join(EMA_DIR))?;
@@ -424,12 +444,4 @@ fn progress_bar(show: bool, total: usize, done: usize, what: &str) -> ProgressBa
     bar.set_prefix(format!("train {what}"));
     bar.set_position(done as u64);
     bar
-}
-
-/// The value of a one-element tensor.
-pub fn scalar(t: &Tensor<1>) -> Result<f64> {
-    t.clone()
-        .try_into_scalar::<f32>()
-        .map(f64::from)
-        .map_err(|e| Error::invalid(format!("cannot read a loss value: {e:?}")))
 }

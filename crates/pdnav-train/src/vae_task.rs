@@ -12,15 +12,12 @@ use pdnav_model::vae::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::MODEL_FILE;
-use crate::samples::SampleBatch;
-use crate::trainer::{scalar, StepLoss, Task, Validation};
+use crate::batches::SampleBatch;
+use crate::loss_value::scalar;
+use crate::trainer::{StepLoss, Task, Validation};
 use crate::weights::{load_weights, save_weights};
 use crate::{Error, Result};
-
-/// The model file's `config.json` kind.
-pub const VAE_KIND: &str = "vae";
-const CONFIG_FILE: &str = "config.json";
+use pdnav_model::model_folder::{read_config, write_config, ModelKind, MODEL_FILE};
 
 /// The VAE and its loss (whose log-variances are trained with it).
 #[derive(Module, Debug)]
@@ -29,12 +26,10 @@ pub struct VaeModel {
     pub loss: VaeLoss,
 }
 
-/// What `config.json` beside the VAE's weights holds.
+/// What `config.json` beside the VAE's weights holds (tagged `"kind": "vae"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VaeModelConfig {
-    /// Always [`VAE_KIND`]: tells a VAE folder from a PD one.
-    pub kind: String,
     pub vae: VaeConfig,
     pub loss: VaeLossConfig,
     pub standardization: Standardization,
@@ -43,7 +38,6 @@ pub struct VaeModelConfig {
 impl VaeModelConfig {
     pub fn new(vae: VaeConfig, standardization: Standardization) -> VaeModelConfig {
         VaeModelConfig {
-            kind: VAE_KIND.to_string(),
             vae,
             loss: VaeLossConfig {
                 latent: vae.latent,
@@ -97,7 +91,7 @@ impl Task for VaeTask {
     type Model = VaeModel;
 
     fn kind(&self) -> &'static str {
-        VAE_KIND
+        ModelKind::Vae.name()
     }
 
     fn init(&self, device: &Device) -> Result<VaeModel> {
@@ -172,9 +166,7 @@ impl Task for VaeTask {
 
     fn save(&self, model: &VaeModel, dir: &Path) -> Result<()> {
         save_weights(model, &dir.join(MODEL_FILE))?;
-        let text = serde_json::to_string_pretty(&self.config)
-            .map_err(|e| Error::invalid(format!("cannot serialise the VAE config: {e}")))?;
-        crate::atomic::write_file(&dir.join(CONFIG_FILE), text.as_bytes())
+        Ok(write_config(dir, ModelKind::Vae, &self.config)?)
     }
 
     fn load(&self, dir: &Path, device: &Device) -> Result<VaeModel> {
@@ -244,20 +236,7 @@ fn vae_loss(
 
 /// Reads a saved VAE (`model.safetensors` + `config.json`).
 pub fn load_vae(dir: &Path, device: &Device) -> Result<(VaeModelConfig, VaeModel)> {
-    let path = dir.join(CONFIG_FILE);
-    let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
-    let config: VaeModelConfig = serde_json::from_str(&text).map_err(|e| {
-        Error::checkpoint(
-            &path,
-            format!("not a VAE configuration (line {}): {e}", e.line()),
-        )
-    })?;
-    if config.kind != VAE_KIND {
-        return Err(Error::checkpoint(
-            &path,
-            format!("is a {:?} model, not a VAE", config.kind),
-        ));
-    }
+    let config: VaeModelConfig = read_config(dir, ModelKind::Vae)?;
     let model = VaeModel {
         vae: config.vae.init(device)?,
         loss: config.loss.init(device),
@@ -268,7 +247,7 @@ pub fn load_vae(dir: &Path, device: &Device) -> Result<(VaeModelConfig, VaeModel
 /// The trained encoder of a VAE run folder or saved VAE, for PD, with the configuration it
 /// was trained with.
 pub fn load_vae_encoder(path: &Path, device: &Device) -> Result<(VaeModelConfig, VaeEncoder)> {
-    let dir = crate::checkpoint::resolve_model_dir(path)?;
+    let dir = pdnav_model::model_folder::resolve_model_dir(path)?;
     let (config, model) = load_vae(&dir, device)?;
     Ok((config, model.vae.encoder))
 }

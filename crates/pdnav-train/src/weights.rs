@@ -16,7 +16,7 @@ pub fn save_weights<M: Module>(module: &M, path: &Path) -> Result<()> {
     let bytes = store
         .get_bytes()
         .map_err(|e| Error::checkpoint(path, format!("cannot serialise the weights: {e}")))?;
-    crate::atomic::write_file(path, &bytes)
+    Ok(pdnav_core::io::atomic::write_file(path, &bytes)?)
 }
 
 /// Loads `path` into `module` (built from the checkpoint's configuration). Missing tensors,

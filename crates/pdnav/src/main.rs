@@ -1,8 +1,14 @@
 //! `pdnav`: learned inertial navigation with PedestrianDiffusion, from the command line.
 
+// The arguments' doc comments are clap's `--help` text, written for a terminal (`[data]`,
+// `<config>`), not rustdoc markup.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
+
 use clap::{Parser, Subcommand};
 
+mod cancel;
 mod cmd;
+mod demo;
 
 #[derive(Parser)]
 #[command(name = "pdnav", version, about = "Learned inertial navigation (PedestrianDiffusion) in Rust", long_about = None)]
@@ -51,22 +57,33 @@ fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {}", error_message(&e));
-        std::process::exit(1);
+        std::process::exit(if interrupted(&e) {
+            cancel::INTERRUPTED_EXIT
+        } else {
+            1
+        });
     }
 }
 
-/// The error and its causes on one line, skipping a cause whose text the message already holds
-/// (our I/O errors print the OS error themselves and also expose it as their source).
+/// The error and its causes on one line.
 fn error_message(e: &anyhow::Error) -> String {
-    let mut message = String::new();
-    for cause in e.chain() {
-        let text = cause.to_string();
-        if !message.contains(&text) {
-            if !message.is_empty() {
-                message.push_str(": ");
-            }
-            message.push_str(&text);
-        }
-    }
-    message
+    e.chain()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(": ")
+}
+
+/// Whether `e` is a run that Ctrl-C stopped (its state saved).
+fn interrupted(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.is::<cancel::Interrupted>()
+            || matches!(
+                c.downcast_ref::<pdnav_train::Error>(),
+                Some(pdnav_train::Error::Interrupted { .. })
+            )
+            || matches!(
+                c.downcast_ref::<pdnav_eval::Error>(),
+                Some(pdnav_eval::Error::Interrupted)
+            )
+    })
 }

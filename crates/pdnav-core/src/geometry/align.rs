@@ -4,9 +4,6 @@
 //! nothing, evo aligns only on request, rpg_trajectory_evaluation defaults to Sim(3)), so the
 //! alignment is always an explicit [`Alignment`] and is reported next to every metric.
 
-use std::fmt;
-use std::str::FromStr;
-
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -14,73 +11,57 @@ use crate::trajectory::Trajectory;
 use crate::{Error, Result};
 
 /// How the estimate is moved onto the ground truth.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantArray,
+)]
+#[serde(rename_all = "kebab-case")]
+#[strum(
+    serialize_all = "kebab-case",
+    parse_err_ty = Error,
+    parse_err_fn = unknown_alignment
+)]
 pub enum Alignment {
     /// Leave the estimate as it is.
-    #[serde(rename = "none")]
     None,
     /// Translate the estimate so that its first position equals the ground truth's.
-    #[serde(rename = "origin")]
     Origin,
     /// Apply T_gt,0 · T_est,0⁻¹ (the full first pose, evo's `--align_origin`); needs orientations.
-    #[serde(rename = "origin-pose")]
     OriginPose,
     /// Least-squares rotation + translation of all positions (Umeyama, evo's `-a`).
-    #[serde(rename = "se3")]
     Se3,
     /// Least-squares rotation + translation + scale (Umeyama, evo's `-as`).
-    #[serde(rename = "sim3")]
     Sim3,
     /// Least-squares translation + rotation about the gravity axis z only (4-DoF, the
     /// visual-inertial convention of rpg_trajectory_evaluation's `posyaw`).
+    // Not the kebab case of the variant, so serde and strum both spell it out.
     #[serde(rename = "posyaw")]
+    #[strum(serialize = "posyaw")]
     PosYaw,
 }
 
 impl Alignment {
-    pub const ALL: [Alignment; 6] = [
-        Alignment::None,
-        Alignment::Origin,
-        Alignment::OriginPose,
-        Alignment::Se3,
-        Alignment::Sim3,
-        Alignment::PosYaw,
-    ];
-
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
-        match self {
-            Alignment::None => "none",
-            Alignment::Origin => "origin",
-            Alignment::OriginPose => "origin-pose",
-            Alignment::Se3 => "se3",
-            Alignment::Sim3 => "sim3",
-            Alignment::PosYaw => "posyaw",
-        }
+        self.into()
     }
 }
 
-impl fmt::Display for Alignment {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Alignment {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self> {
-        Alignment::ALL
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<_> = Alignment::ALL.iter().map(|a| a.name()).collect();
-                Error::invalid(format!(
-                    "unknown alignment '{s}' (expected one of {})",
-                    names.join(", ")
-                ))
-            })
-    }
+fn unknown_alignment(s: &str) -> Error {
+    Error::invalid(format!(
+        "unknown alignment '{s}' (expected one of {})",
+        crate::names::comma_separated::<Alignment>()
+    ))
 }
 
 /// A similarity transform p -> s·R·p + t (orientations: q -> R·q).
@@ -260,14 +241,26 @@ fn check_pairs(est: &[Vector3<f64>], gt: &[Vector3<f64>], min: usize, what: &str
 #[cfg(test)]
 mod tests {
     use super::*;
+    use strum::VariantArray;
 
     #[test]
     fn names_round_trip() {
-        for a in Alignment::ALL {
+        let names: Vec<_> = Alignment::VARIANTS.iter().map(|a| a.name()).collect();
+        assert_eq!(
+            names,
+            ["none", "origin", "origin-pose", "se3", "sim3", "posyaw"]
+        );
+        for &a in Alignment::VARIANTS {
+            assert_eq!(a.to_string(), a.name());
             assert_eq!(a.name().parse::<Alignment>().unwrap(), a);
             let json = serde_json::to_string(&a).unwrap();
             assert_eq!(json, format!("\"{}\"", a.name()));
         }
         assert!("Se3".parse::<Alignment>().is_err());
+        assert!("pos-yaw".parse::<Alignment>().is_err());
+        assert_eq!(
+            "x".parse::<Alignment>().unwrap_err().to_string(),
+            "unknown alignment 'x' (expected one of none, origin, origin-pose, se3, sim3, posyaw)"
+        );
     }
 }

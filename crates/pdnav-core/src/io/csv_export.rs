@@ -29,10 +29,7 @@ pub fn write_trajectory_csv(path: impl AsRef<Path>, traj: &Trajectory) -> Result
         w.write_record(rec.iter().map(f64::to_string))
             .map_err(|e| csv_err(path, e))?;
     }
-    w.flush().map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    w.flush().map_err(Error::io(path))
 }
 
 /// One sequence's metrics and the configuration that produced them.
@@ -94,10 +91,7 @@ pub fn write_metrics_csv(path: impl AsRef<Path>, rows: &[MetricsRow]) -> Result<
         rec.extend(set_cells(m.orientation.as_ref(), deltas.len()));
         w.write_record(&rec).map_err(|e| csv_err(path, e))?;
     }
-    w.flush().map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    w.flush().map_err(Error::io(path))
 }
 
 fn set_cells(set: Option<&MetricSet>, n_rpe: usize) -> Vec<String> {

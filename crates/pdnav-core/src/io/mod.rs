@@ -1,8 +1,11 @@
-//! Trajectory files (TUM, CSV) and the location of the shared real data sets.
+//! Files: trajectories (TUM, CSV), JSON, atomic writes, and the location of the shared real data sets.
 
+pub mod atomic;
 pub mod csv_export;
+pub mod json;
 pub mod shared_data;
 pub mod tum;
 
 pub use csv_export::{write_metrics_csv, write_trajectory_csv, MetricsRow};
+pub use json::{read_json, write_json};
 pub use tum::{parse_tum, read_tum, write_tum};

@@ -6,8 +6,6 @@
 //! four), and position-only trajectories are written that way, so that no orientation is ever
 //! invented. Malformed input is an [`Error::Parse`] naming file and line.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use nalgebra::Vector3;
@@ -26,10 +24,7 @@ const COLUMN_NAMES: [&str; TUM_COLUMNS] = ["t", "x", "y", "z", "qx", "qy", "qz",
 /// Reads a TUM file.
 pub fn read_tum(path: impl AsRef<Path>) -> Result<Trajectory> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
     parse_tum(&text, path)
 }
 
@@ -140,29 +135,29 @@ pub fn parse_tum(text: &str, path: &Path) -> Result<Trajectory> {
     })
 }
 
-/// Writes a TUM file (with a `#` header line). Numbers use the shortest representation that
-/// reads back to the same f64, so a write/read round trip is exact.
+/// Writes a TUM file (with a `#` header line) beside its place and renames it there, so that a
+/// crash never leaves a truncated file. Numbers use the shortest representation that reads back
+/// to the same f64, so a write/read round trip is exact.
 pub fn write_tum(path: impl AsRef<Path>, traj: &Trajectory) -> Result<()> {
-    let path = path.as_ref();
+    crate::io::atomic::write_file(path.as_ref(), tum_text(traj)?.as_bytes())
+}
+
+/// A trajectory as the text of a TUM file (see [`write_tum`]).
+pub fn tum_text(traj: &Trajectory) -> Result<String> {
+    use std::fmt::Write as _;
     traj.validate()?;
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let mut w = BufWriter::new(File::create(path).map_err(io)?);
-    let header = match traj.q {
-        Some(_) => "# t x y z qx qy qz qw",
-        None => "# t x y z",
-    };
-    writeln!(w, "{header}").map_err(io)?;
+    let mut text = String::from(match traj.q {
+        Some(_) => "# t x y z qx qy qz qw\n",
+        None => "# t x y z\n",
+    });
     for i in 0..traj.len() {
         let p = &traj.p[i];
-        write!(w, "{} {} {} {}", traj.t[i], p.x, p.y, p.z).map_err(io)?;
+        let _ = write!(text, "{} {} {} {}", traj.t[i], p.x, p.y, p.z);
         if let Some(q) = &traj.q {
             let [x, y, z, qw] = quat_components(&q[i], QuatOrder::Xyzw);
-            write!(w, " {x} {y} {z} {qw}").map_err(io)?;
+            let _ = write!(text, " {x} {y} {z} {qw}");
         }
-        writeln!(w).map_err(io)?;
+        text.push('\n');
     }
-    w.flush().map_err(io)
+    Ok(text)
 }

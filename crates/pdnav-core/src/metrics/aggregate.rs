@@ -3,60 +3,20 @@
 use serde::Serialize;
 
 use super::evaluate::{MetricSet, SequenceMetrics};
+use super::moments::{Stat, StdConvention};
 use super::protocol::{McsPooling, Protocol};
 use crate::{Error, Result};
-
-/// Mean ± standard deviation of `count` values.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Summary {
-    pub mean: f64,
-    pub std: f64,
-    pub count: usize,
-}
-
-impl Summary {
-    /// Mean and population std (ddof = 0, numpy's `np.std`, which the authors use over
-    /// sequences). `None` for no values.
-    pub fn population(values: &[f64]) -> Option<Summary> {
-        Self::with_ddof(values, 0)
-    }
-
-    /// Mean and sample std (ddof = 1, torch's `.std()`, which the authors use for pooled
-    /// cosines); std is 0 for a single value. `None` for no values.
-    pub fn sample(values: &[f64]) -> Option<Summary> {
-        Self::with_ddof(values, 1)
-    }
-
-    fn with_ddof(values: &[f64], ddof: usize) -> Option<Summary> {
-        if values.is_empty() {
-            return None;
-        }
-        let n = values.len();
-        let mean = values.iter().sum::<f64>() / n as f64;
-        let ss = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>();
-        let std = if n > ddof {
-            (ss / (n - ddof) as f64).sqrt()
-        } else {
-            0.0
-        };
-        Some(Summary {
-            mean,
-            std,
-            count: n,
-        })
-    }
-}
 
 /// Summaries of one quantity.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AggregateSet {
-    pub ate: Summary,
-    pub rte: Summary,
+    pub ate: Stat,
+    pub rte: Stat,
     /// One per RPE delta, in the configured order.
-    pub rpe: Vec<Summary>,
+    pub rpe: Vec<Stat>,
     /// Over the sequences whose TLR is defined; `None` if none is.
-    pub tlr: Option<Summary>,
-    pub mcs: Summary,
+    pub tlr: Option<Stat>,
+    pub mcs: Stat,
 }
 
 /// Summaries over all sequences.
@@ -102,9 +62,9 @@ fn aggregate_set(protocol: &Protocol, sets: &[&MetricSet]) -> Result<Option<Aggr
             other.rpe.iter().map(|r| r.delta).collect::<Vec<_>>()
         )));
     }
-    let of = |f: &dyn Fn(&MetricSet) -> f64| -> Summary {
+    let of = |f: &dyn Fn(&MetricSet) -> f64| -> Stat {
         let values: Vec<f64> = sets.iter().map(|s| f(s)).collect();
-        Summary::population(&values).expect("at least one sequence")
+        Stat::of(&values, StdConvention::Population).expect("at least one sequence")
     };
     let tlr: Vec<f64> = sets.iter().filter_map(|s| s.tlr).collect();
     let mcs = match protocol.mcs_pooling {
@@ -114,7 +74,8 @@ fn aggregate_set(protocol: &Protocol, sets: &[&MetricSet]) -> Result<Option<Aggr
                 .iter()
                 .flat_map(|s| s.cosines.iter().copied())
                 .collect();
-            Summary::sample(&pooled).ok_or_else(|| Error::invalid("MCS: no steps to pool"))?
+            Stat::of(&pooled, StdConvention::Sample)
+                .ok_or_else(|| Error::invalid("MCS: no steps to pool"))?
         }
     };
     Ok(Some(AggregateSet {
@@ -123,7 +84,7 @@ fn aggregate_set(protocol: &Protocol, sets: &[&MetricSet]) -> Result<Option<Aggr
         rpe: (0..first.rpe.len())
             .map(|k| of(&|s| s.rpe[k].value))
             .collect(),
-        tlr: Summary::population(&tlr),
+        tlr: Stat::of(&tlr, StdConvention::Population),
         mcs,
     }))
 }

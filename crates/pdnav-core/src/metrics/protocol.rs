@@ -6,9 +6,6 @@
 //! number can always be reported with the protocol that produced it. docs/PROTOCOLS.md gives the
 //! formulas and sources.
 
-use std::fmt;
-use std::str::FromStr;
-
 use serde::{Deserialize, Serialize};
 
 use crate::{Error, Result};
@@ -81,58 +78,45 @@ pub enum McsPooling {
 }
 
 /// The selectable protocols.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantArray,
+)]
+#[serde(rename_all = "kebab-case")]
+#[strum(
+    serialize_all = "kebab-case",
+    parse_err_ty = Error,
+    parse_err_fn = unknown_protocol
+)]
 pub enum ProtocolName {
-    #[serde(rename = "euclidean")]
     Euclidean,
-    #[serde(rename = "ronin")]
     Ronin,
-    #[serde(rename = "pd-code")]
     PdCode,
-    #[serde(rename = "paper")]
     Paper,
 }
 
 impl ProtocolName {
-    pub const ALL: [ProtocolName; 4] = [
-        ProtocolName::Euclidean,
-        ProtocolName::Ronin,
-        ProtocolName::PdCode,
-        ProtocolName::Paper,
-    ];
-
     /// The name used on the command line and in reports.
     pub fn name(self) -> &'static str {
-        match self {
-            ProtocolName::Euclidean => "euclidean",
-            ProtocolName::Ronin => "ronin",
-            ProtocolName::PdCode => "pd-code",
-            ProtocolName::Paper => "paper",
-        }
+        self.into()
     }
 }
 
-impl fmt::Display for ProtocolName {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for ProtocolName {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self> {
-        ProtocolName::ALL
-            .into_iter()
-            .find(|p| p.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<_> = ProtocolName::ALL.iter().map(|p| p.name()).collect();
-                Error::invalid(format!(
-                    "unknown protocol '{s}' (expected one of {})",
-                    names.join(", ")
-                ))
-            })
-    }
+fn unknown_protocol(s: &str) -> Error {
+    Error::invalid(format!(
+        "unknown protocol '{s}' (expected one of {})",
+        crate::names::comma_separated::<ProtocolName>()
+    ))
 }
 
 /// Every choice that turns matched, aligned trajectories into ATE/RTE/RPE/TLR/MCS numbers.
@@ -281,15 +265,21 @@ impl ComponentAxes {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use strum::VariantArray;
 
     #[test]
     fn names_round_trip() {
-        for n in ProtocolName::ALL {
+        let names: Vec<_> = ProtocolName::VARIANTS.iter().map(|n| n.name()).collect();
+        assert_eq!(names, ["euclidean", "ronin", "pd-code", "paper"]);
+        for &n in ProtocolName::VARIANTS {
             assert_eq!(n.name().parse::<ProtocolName>().unwrap(), n);
             assert_eq!(Protocol::by_name(n).name, n);
             assert_eq!(serde_json::to_string(&n).unwrap(), format!("\"{n}\""));
         }
-        assert!("evo".parse::<ProtocolName>().is_err());
+        assert_eq!(
+            "evo".parse::<ProtocolName>().unwrap_err().to_string(),
+            "unknown protocol 'evo' (expected one of euclidean, ronin, pd-code, paper)"
+        );
         assert!(Dims::from_count(4).is_err());
     }
 }

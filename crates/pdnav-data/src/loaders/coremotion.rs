@@ -4,9 +4,9 @@
 //!   of this crate: at rest `gravity + userAcceleration` points *down* (about −1 g on the axis
 //!   facing up). Specific force is therefore `−(gravity + userAcceleration) · g`.
 //! * `CMAttitude` roll, pitch and yaw (rad) compose as `R = Rz(yaw) · Rx(pitch) · Ry(roll)`
-//!   (device -> reference frame, z vertical). Checked on the OxIOD files: this order maps the
-//!   device-frame `gravity` column onto (0, 0, −1) to 1e-5 and its body rate matches the gyro to
-//!   0.02 rad/s (median); other orders and signs fail one check or the other.
+//!   (device -> reference frame, z vertical): on the OxIOD files this order maps the
+//!   device-frame `gravity` column onto (0, 0, −1) and makes the attitude's body rate match the
+//!   gyro; other orders and signs fail one check or the other.
 
 use nalgebra::{UnitQuaternion, Vector3};
 

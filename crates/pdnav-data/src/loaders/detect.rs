@@ -10,15 +10,32 @@
 //! * TLIO: a sequence folder holding `imu0_resampled.npy`.
 //! * Phone: never guessed from the layout; name it with `--format phone`.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 use crate::{Error, Result};
 
 /// A recording format pdnav knows about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    serde::Serialize,
+    serde::Deserialize,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::EnumString,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "lowercase")]
+#[strum(
+    serialize_all = "lowercase",
+    ascii_case_insensitive,
+    parse_err_ty = Error,
+    parse_err_fn = unknown_format
+)]
 pub enum Format {
     Oxiod,
     Euroc,
@@ -29,25 +46,9 @@ pub enum Format {
 }
 
 impl Format {
-    pub const ALL: [Format; 6] = [
-        Format::Oxiod,
-        Format::Euroc,
-        Format::Ridi,
-        Format::Ronin,
-        Format::Tlio,
-        Format::Phone,
-    ];
-
     /// The command-line name.
     pub fn name(self) -> &'static str {
-        match self {
-            Format::Oxiod => "oxiod",
-            Format::Euroc => "euroc",
-            Format::Ridi => "ridi",
-            Format::Ronin => "ronin",
-            Format::Tlio => "tlio",
-            Format::Phone => "phone",
-        }
+        self.into()
     }
 
     /// The dataset's name as the paper writes it.
@@ -63,28 +64,11 @@ impl Format {
     }
 }
 
-impl fmt::Display for Format {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Format {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self> {
-        let lower = s.to_ascii_lowercase();
-        Format::ALL
-            .into_iter()
-            .find(|f| f.name() == lower)
-            .ok_or_else(|| {
-                let names: Vec<_> = Format::ALL.iter().map(|f| f.name()).collect();
-                Error::invalid(format!(
-                    "unknown format {s:?} (expected one of {})",
-                    names.join(", ")
-                ))
-            })
-    }
+fn unknown_format(s: &str) -> Error {
+    Error::invalid(format!(
+        "unknown format {s:?} (expected one of {})",
+        pdnav_core::names::comma_separated::<Format>()
+    ))
 }
 
 /// The format of the recording at `path`.
@@ -146,10 +130,7 @@ pub fn oxiod_partner(imu: &Path) -> Option<PathBuf> {
 
 /// The `imuN.csv` files of a folder that have their `viN.csv` partner, sorted.
 pub fn oxiod_pairs(dir: &Path) -> Result<Vec<PathBuf>> {
-    let entries = std::fs::read_dir(dir).map_err(|source| Error::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    let entries = std::fs::read_dir(dir).map_err(Error::io(dir))?;
     let mut imus: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| oxiod_partner(p).is_some())
@@ -175,6 +156,7 @@ pub fn euroc_root(path: &Path) -> Option<PathBuf> {
 mod tests {
     use super::*;
     use std::fs;
+    use strum::VariantArray;
 
     fn touch(p: &Path) {
         fs::create_dir_all(p.parent().unwrap()).unwrap();
@@ -224,10 +206,18 @@ mod tests {
 
     #[test]
     fn names_round_trip() {
-        for f in Format::ALL {
+        let names: Vec<_> = Format::VARIANTS.iter().map(|f| f.name()).collect();
+        assert_eq!(names, ["oxiod", "euroc", "ridi", "ronin", "tlio", "phone"]);
+        for &f in Format::VARIANTS {
             assert_eq!(f.name().parse::<Format>().unwrap(), f);
+            assert_eq!(f.dataset_name().parse::<Format>().unwrap(), f);
+            assert_eq!(f.to_string(), f.name());
+            assert_eq!(serde_json::to_string(&f).unwrap(), format!("\"{f}\""));
         }
         assert_eq!("OxIOD".parse::<Format>().unwrap(), Format::Oxiod);
-        assert!("kitti".parse::<Format>().is_err());
+        assert_eq!(
+            "kitti".parse::<Format>().unwrap_err().to_string(),
+            "unknown format \"kitti\" (expected one of oxiod, euroc, ridi, ronin, tlio, phone)"
+        );
     }
 }

@@ -3,13 +3,13 @@
 //! (timestamp ns, position xyz m, quaternion **w, x, y, z** IMU -> world, velocity, biases).
 //!
 //! The ground-truth estimate is expressed for the IMU itself (frame S of `q_RS`), so no
-//! IMU-to-body rotation or lag is applied (checked: the world-frame specific force then averages
-//! (0, 0, 9.77) m/s²). The IMU goes from 200 Hz to 100 Hz through an exact 200 Hz grid and the
+//! IMU-to-body rotation or lag is applied (the world-frame specific force then averages close
+//! to (0, 0, g)). The IMU goes from 200 Hz to 100 Hz through an exact 200 Hz grid and the
 //! anti-alias decimation; the ground truth is interpolated onto the 100 Hz times (positions
 //! linearly, orientations by slerp) over the span both streams cover. Velocity labels are the
 //! central differences of those positions, as for every source (the file's own velocity column
-//! agrees with them to ~1 mm/s). There is no phone fusion, so only the `ground-truth`
-//! orientation source exists.
+//! agrees with them). There is no phone fusion, so only the `ground-truth` orientation source
+//! exists.
 
 use std::path::Path;
 
@@ -17,10 +17,10 @@ use nalgebra::UnitQuaternion;
 use pdnav_core::geometry::QuatOrder;
 use pdnav_core::signal::{resample_linear, resample_slerp};
 
+use super::options::LoadOptions;
 use super::rate::{check_gaps, check_increasing, nominal_rate, to_recording_rate};
 use super::repair::record;
 use super::table::{read_table, Table};
-use super::LoadOptions;
 use crate::error::InFile;
 use crate::loaders::detect::euroc_root;
 use crate::recording::{

@@ -16,8 +16,9 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Disagreement with the gyro-propagated orientation beyond which a sample is a glitch (rad).
-/// Glitches found in OxIOD jump by 0.2-3.1 rad; good samples stay within about 0.03 rad.
+/// Disagreement with the gyro-propagated orientation beyond which a sample is a glitch (rad):
+/// between the smallest jumps of OxIOD's glitches and the largest disagreement of its good
+/// samples.
 pub(crate) const GLITCH_ANGLE_RAD: f64 = 0.1;
 
 /// Fraction of the disagreement removed at each good sample (drift correction, ~0.2 s at 100 Hz).

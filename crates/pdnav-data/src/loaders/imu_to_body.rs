@@ -2,7 +2,7 @@
 //! lag between the two streams, from the data alone.
 //!
 //! A motion-capture body frame is defined by the markers, not by the phone's IMU axes (OxIOD's
-//! Vicon frame is 160-176 degrees away from the iPhone's), and the two clocks can be a few samples
+//! Vicon frame is turned far away from the iPhone's), and the two clocks can be a few samples
 //! apart. Both show in the angular rate: the gyro reads `ω_imu`, the ground-truth orientations
 //! give the body rate `ω_body`, and `ω_body(t) = R ω_imu(t + lag) + b` with the fixed rotation R
 //! and a gyro bias b. For every lag in the search range, R and b come from the least-squares

@@ -1,9 +1,11 @@
 //! Dataset loaders: each turns one sequence on disk into a [`Recording`].
 //!
 //! [`load`] detects the format (or takes it from the caller) and dispatches. Shared steps live in
-//! helper modules: reading numeric tables with line numbers ([`table`]), repairing flagged samples
-//! ([`repair`]), bringing a stream to 100 Hz ([`rate`]), the IMU-to-ground-truth calibration
-//! ([`imu_to_body`]) and motion-capture glitch detection ([`glitch`]).
+//! helper modules: reading numeric tables with line numbers (`table`), repairing flagged samples
+//! (`repair`), bringing a stream to 100 Hz (`rate`), the IMU-to-ground-truth calibration
+//! (`imu_to_body`), motion-capture glitch detection (`glitch`) and reading split-list files
+//! (`lists`). Each module uses only the ones below it: the dataset loaders use the shared
+//! steps, [`split`] uses the loaders that have split lists, and this module dispatches.
 
 pub mod detect;
 pub mod euroc;
@@ -18,27 +20,22 @@ pub(crate) mod coremotion;
 pub(crate) mod glitch;
 pub(crate) mod heading;
 pub(crate) mod imu_to_body;
+pub(crate) mod lists;
 pub(crate) mod named_table;
 pub(crate) mod rate;
 pub(crate) mod repair;
 pub(crate) mod synced;
 pub(crate) mod table;
 
+mod options;
+
 use std::path::Path;
 
 pub use detect::{detect, Format};
+pub use options::LoadOptions;
 
-use crate::recording::{OrientationSource, Recording};
+use crate::recording::Recording;
 use crate::Result;
-
-/// Choices a caller can make when loading.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct LoadOptions {
-    /// The orientation that rotates the IMU into the world frame; `None` takes the dataset's
-    /// default, which is what the authors' code uses (ground truth for OxIOD, TLIO and EuRoC;
-    /// the device's game rotation vector for RoNIN and RIDI).
-    pub orientation: Option<OrientationSource>,
-}
 
 /// Loads the recording at `path`, in `format` or the detected one.
 pub fn load(path: &Path, format: Option<Format>, options: &LoadOptions) -> Result<Recording> {

@@ -74,10 +74,7 @@ pub(crate) fn read_named_table(
     path: &Path,
     select: impl FnOnce(&Header) -> Result<Vec<usize>>,
 ) -> Result<Table> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(Error::io(path))?;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)

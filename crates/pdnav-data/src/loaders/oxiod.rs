@@ -11,12 +11,12 @@
 //!    as is, CoreMotion attitude from roll/pitch/yaw.
 //! 4. Calibrates: the Vicon body frame is not the IMU frame. The fixed IMU-to-body rotation and
 //!    the lag come from fitting the gyro to the body rate of the Vicon quaternions (x, y, z, w)
-//!    ([`super::imu_to_body`]), excluding samples near steps faster than
+//!    (`imu_to_body`), excluding samples near steps faster than
 //!    [`VICON_GLITCH_RATE_RAD_S`]; then the glitches are found with the calibrated gyro
-//!    ([`super::glitch`]) and the fit is repeated without them.
+//!    (`glitch`) and the fit is repeated without them.
 //! 5. Re-pairs the streams by the lag, repairs the glitched (and missing or held) Vicon poses
 //!    (positions by linear interpolation, orientations along the calibrated gyro between the good
-//!    neighbours, [`super::glitch::bridge`]), and builds the ground truth `q_vicon · R_imu→body`
+//!    neighbours, `glitch::bridge`), and builds the ground truth `q_vicon · R_imu→body`
 //!    with its labels.
 //! 6. The `device` orientation is the CoreMotion attitude turned about z so that its heading
 //!    matches the ground truth at the first good sample; `ground-truth` (the default, as in the
@@ -33,9 +33,10 @@ use pdnav_core::geometry::QuatOrder;
 use super::detect::oxiod_partner;
 use super::heading::align_heading;
 use super::imu_to_body::{self, ImuToBody};
+use super::options::LoadOptions;
 use super::repair::{check_runs, fill_quat, fill_vec3, record};
 use super::table::{read_table, Table};
-use super::{coremotion, glitch, LoadOptions};
+use super::{coremotion, glitch};
 use crate::error::InFile;
 use crate::recording::{
     Calibration, CalibrationFit, CalibrationMethod, GroundTruth, Metadata, OrientationSource,
@@ -461,8 +462,8 @@ fn check_calibration(vi_path: &Path, cal: &ImuToBody, glitches: &[bool]) -> Resu
 
 /// The CoreMotion attitude, turned about the vertical so that its heading equals the ground
 /// truth's at sample `k0` ([`super::heading`]: only the heading is free between the two
-/// gravity-aligned frames; aligning the full rotation, as RoNIN does, tilts the mean specific force
-/// of these recordings by up to 0.4 m/s²).
+/// gravity-aligned frames; aligning the full rotation, as RoNIN does, would tilt the mean specific
+/// force of these recordings).
 fn device_orientation(
     attitude: &[UnitQuaternion<f64>],
     pairing: &Pairing,

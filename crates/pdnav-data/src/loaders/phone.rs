@@ -28,8 +28,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::geometry::{rotate_series, QuatOrder};
 
 use super::named_table::{read_named_table, Header};
+use super::options::LoadOptions;
 use super::synced::Stream;
-use super::LoadOptions;
 use crate::error::InFile;
 use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording, RECORDING_RATE_HZ};
 use crate::{Error, Result};

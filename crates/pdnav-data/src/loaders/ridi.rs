@@ -10,7 +10,7 @@
 //! The IMU and the pose belong to the same phone, so the ground truth is the Tango pose itself
 //! (no IMU-to-body rotation or lag). The `device` orientation (the default, as in the authors'
 //! code) is the game rotation vector turned about z to the Tango heading of the first sample
-//! ([`super::heading`]); `ground-truth` rotates by the Tango orientation. The IMU goes to 100 Hz
+//! (`heading`); `ground-truth` rotates by the Tango orientation. The IMU goes to 100 Hz
 //! through the anti-alias decimation, the pose by interpolation.
 //!
 //! Unlike the authors' loader, nothing is trimmed from the start (they drop everything before the
@@ -23,10 +23,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::geometry::QuatOrder;
 
 use super::heading::align_heading;
+use super::lists::{list_file, read_list, Split, SplitList, TRAIN_VAL_TEST_LISTS};
 use super::named_table::read_named_table;
-use super::split::{list_file, read_list, Split, SplitList, TRAIN_VAL_TEST_LISTS};
+use super::options::LoadOptions;
 use super::synced::Stream;
-use super::LoadOptions;
 use crate::error::InFile;
 use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording};
 use crate::{Error, Result};

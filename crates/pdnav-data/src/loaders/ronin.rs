@@ -12,7 +12,7 @@
 //! As RoNIN's own loader: `gyro = gyro_uncalib − imu_init_gyro_bias`,
 //! `acce = imu_acce_scale ⊙ (acce − imu_acce_bias)`, and the game rotation vector is aligned to
 //! the Tango world by `init_rotor = tango_ori[0] · start_calibration · game_rv[0]⁻¹` (Hamilton
-//! products) — of which only the rotation about z is applied ([`super::heading`]); rows before
+//! products) — of which only the rotation about z is applied (`heading`); rows before
 //! `start_frame` are dropped after the alignment. The IMU goes to 100 Hz through the anti-alias
 //! decimation, the pose by interpolation.
 //!
@@ -28,12 +28,13 @@ use std::path::{Path, PathBuf};
 use hdf5_reader::Hdf5File;
 use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::geometry::{parse_quat, QuatOrder};
+use pdnav_core::io::read_json;
 use serde_json::Value;
 
 use super::heading::align_heading;
-use super::split::{list_file, read_list, Split, SplitList};
+use super::lists::{list_file, read_list, Split, SplitList};
+use super::options::LoadOptions;
 use super::synced::{row_error, RowNames, Stream};
-use super::LoadOptions;
 use crate::error::InFile;
 use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording};
 use crate::{Error, Result};
@@ -72,12 +73,7 @@ pub struct Info {
 
 /// Reads `info.json`, naming the file and key of any problem.
 pub fn read_info(path: &Path) -> Result<Info> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let json: Value = serde_json::from_str(&text)
-        .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
+    let json: Value = read_json(path)?;
     let numbers = |key: &str, n: usize| -> Result<Vec<f64>> {
         let value = json
             .get(key)

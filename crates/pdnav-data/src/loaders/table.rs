@@ -121,19 +121,13 @@ impl Table {
 
 /// Reads `path`, expecting `columns` fields on every data line.
 pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
-    let file = File::open(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let file = File::open(path).map_err(Error::io(path))?;
     let mut table = Table::empty(path, columns);
     let mut total_lines = 0;
     for (index, line) in BufReader::new(file).lines().enumerate() {
         let line_no = index + 1;
         total_lines = line_no;
-        let line = line.map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let line = line.map_err(Error::io(path))?;
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;

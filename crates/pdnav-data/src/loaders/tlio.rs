@@ -19,10 +19,11 @@ use std::path::{Path, PathBuf};
 use nalgebra::{UnitQuaternion, Vector3};
 use ndarray::Array2;
 use pdnav_core::geometry::{parse_quat, rotate_series_inverse, QuatOrder};
+use pdnav_core::io::read_json;
 
-use super::split::{list_file, read_list, Split, SplitList, TRAIN_VAL_TEST_LISTS};
+use super::lists::{list_file, read_list, Split, SplitList, TRAIN_VAL_TEST_LISTS};
+use super::options::LoadOptions;
 use super::synced::{row_error, Imu, RowNames, Stream};
-use super::LoadOptions;
 use crate::error::InFile;
 use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording};
 use crate::{Error, Result};
@@ -130,12 +131,7 @@ fn read_data(npy: &Path) -> Result<Array2<f64>> {
 
 /// Errors unless the description lists exactly [`COLUMNS`].
 fn check_description(path: &Path) -> Result<()> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let json: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
+    let json: serde_json::Value = read_json(path)?;
     let key = "columns_name(width)";
     let columns: Vec<&str> = json
         .get(key)

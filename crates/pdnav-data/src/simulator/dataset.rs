@@ -16,9 +16,11 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use pdnav_core::io::{read_json, write_json};
 use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
+use strum::VariantArray;
 
 use super::path::Scenario;
 use super::people::{simulated_people, Person};
@@ -26,7 +28,7 @@ use super::placement::Placement;
 use super::sensor::DEVICE_MODELS;
 use super::sequence::{simulate_sequence, SequenceSpec, GRAVITY_M_S2, SIMULATION_RATE_HZ};
 use super::writer::{sequence_csv, split_list_path, write_ridi_csv, write_split_list};
-use crate::loaders::split::Split;
+use crate::loaders::lists::Split;
 use crate::{Error, Result};
 
 /// The manifest's file name in the data set root.
@@ -122,25 +124,13 @@ pub struct Manifest {
 
 impl Manifest {
     pub fn read(path: &Path) -> Result<Manifest> {
-        let text = fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        serde_json::from_str(&text).map_err(|e| Error::parse(path, e.line(), e.to_string()))
+        Ok(read_json(path)?)
     }
 
-    /// Writes to a temporary file of this process and renames it, so that neither a crash nor a
-    /// second process preparing the same data set leaves half a manifest.
+    /// Writes atomically, so that neither a crash nor a second process preparing the same data
+    /// set leaves half a manifest.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::file(path, format!("cannot serialise the manifest: {e}")))?;
-        let tmp = path.with_extension(format!("json.partial{}", std::process::id()));
-        fs::write(&tmp, text + "\n")
-            .and_then(|()| fs::rename(&tmp, path))
-            .map_err(|source| Error::Io {
-                path: path.to_path_buf(),
-                source,
-            })
+        Ok(write_json(path, self)?)
     }
 
     /// The names of the sequences in `split`, in plan order.
@@ -166,7 +156,7 @@ pub fn plan(config: &SimulationConfig) -> Result<Manifest> {
         .min(total_samples / min_samples)
         .max(1);
 
-    let mut placements = Placement::ALL;
+    let mut placements = Placement::VARIANTS.to_vec();
     placements.shuffle(&mut rng);
     let mut trials = std::collections::HashMap::new();
     let mut sequences = Vec::with_capacity(count);
@@ -292,10 +282,7 @@ pub fn simulate_dataset(
             }
         }
     }
-    fs::create_dir_all(root).map_err(|source| Error::Io {
-        path: root.to_path_buf(),
-        source,
-    })?;
+    fs::create_dir_all(root).map_err(Error::io(root))?;
     for split in [Split::Train, Split::Val, Split::Test] {
         write_split_list(&split_list_path(root, split)?, &manifest.split_names(split))?;
     }
@@ -308,13 +295,7 @@ pub fn simulate_dataset(
         let done = entry.data_csv_bytes.is_some();
         if !done {
             let seq = simulate_sequence(&entry.spec)?;
-            let csv = sequence_csv(root, &entry.spec.name);
-            let partial = csv.with_extension("csv.partial");
-            let bytes = write_ridi_csv(&partial, &seq)?;
-            fs::rename(&partial, &csv).map_err(|source| Error::Io {
-                path: csv.clone(),
-                source,
-            })?;
+            let bytes = write_ridi_csv(&sequence_csv(root, &entry.spec.name), &seq)?;
             manifest.sequences[index].data_csv_bytes = Some(bytes);
             manifest.write(&manifest_path)?;
             simulated += 1;

@@ -15,13 +15,13 @@
 //! | head | head-mounted: head bob from the trunk, looking around in yaw and pitch about the neck |
 
 use std::f64::consts::FRAC_PI_2;
-use std::fmt;
 use std::str::FromStr;
 
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use rand::{Rng, RngExt};
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
+use strum::{EnumProperty, VariantArray};
 
 use super::kinematics::{Jet, Kinematics, Vector3Jet};
 use super::path::{PathState, ScenarioStyle};
@@ -46,11 +46,33 @@ const DRIFT_BAND_HZ: (f64, f64) = (0.03, 0.3);
 const TERMS: usize = 4;
 
 /// How the device is carried.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+///
+/// Three names each: the serde name (kebab case) in `simulation.json`, the prompt's name
+/// ([`Placement::name`], also what [`str::parse`] reads) and the mount word of RIDI sequence
+/// names ([`Placement::ridi_name`], also read).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::EnumProperty,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "lowercase")]
 pub enum Placement {
     Handheld,
+    // RIDI's `handheld_speed` variant naming.
+    #[strum(serialize = "handheld fast", props(ridi = "handheld_fast"))]
     HandheldFast,
+    // RIDI's word for the trouser pocket.
+    #[strum(props(ridi = "leg"))]
     Pocket,
     Bag,
     Body,
@@ -59,42 +81,16 @@ pub enum Placement {
 }
 
 impl Placement {
-    pub const ALL: [Placement; 7] = [
-        Placement::Handheld,
-        Placement::HandheldFast,
-        Placement::Pocket,
-        Placement::Bag,
-        Placement::Body,
-        Placement::Trolley,
-        Placement::Head,
-    ];
-
     /// The prompt's name of the placement.
     pub fn name(self) -> &'static str {
-        match self {
-            Placement::Handheld => "handheld",
-            Placement::HandheldFast => "handheld fast",
-            Placement::Pocket => "pocket",
-            Placement::Bag => "bag",
-            Placement::Body => "body",
-            Placement::Trolley => "trolley",
-            Placement::Head => "head",
-        }
+        self.into()
     }
 
     /// The mount word in a RIDI sequence name `<user>_<mount><n>`: RIDI's own words where RIDI
     /// has the placement (`leg` is its trouser pocket; `handheld_fast` follows its
     /// `handheld_speed` variant naming), no digits, so the trial number can be stripped.
     pub fn ridi_name(self) -> &'static str {
-        match self {
-            Placement::Handheld => "handheld",
-            Placement::HandheldFast => "handheld_fast",
-            Placement::Pocket => "leg",
-            Placement::Bag => "bag",
-            Placement::Body => "body",
-            Placement::Trolley => "trolley",
-            Placement::Head => "head",
-        }
+        self.get_str("ridi").unwrap_or(self.name())
     }
 
     /// How this placement shapes the random scenario: walking fast with the swinging hand, no
@@ -117,24 +113,19 @@ impl Placement {
     }
 }
 
-impl fmt::Display for Placement {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
 impl FromStr for Placement {
     type Err = Error;
 
+    /// Reads the prompt's name or the RIDI mount word.
     fn from_str(s: &str) -> Result<Self> {
-        Placement::ALL
-            .into_iter()
+        Placement::VARIANTS
+            .iter()
+            .copied()
             .find(|p| p.name() == s || p.ridi_name() == s)
             .ok_or_else(|| {
-                let names: Vec<_> = Placement::ALL.iter().map(|p| p.name()).collect();
                 Error::invalid(format!(
                     "unknown placement {s:?} (expected one of {})",
-                    names.join(", ")
+                    pdnav_core::names::comma_separated::<Placement>()
                 ))
             })
     }
@@ -329,61 +320,5 @@ impl DeviceMotion {
             }
         };
         holder.then(&Kinematics::fixed(self.mount))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::simulator::gait::Gait;
-    use crate::simulator::path::{PathSampler, Scenario, Segment};
-    use crate::simulator::sequence::{GRAVITY_M_S2, MAX_MOTION_FREQUENCY_HZ};
-    use rand::SeedableRng;
-
-    /// The device frame's specific force, standing still (gait 0) at time 0.
-    fn at_rest(placement: Placement, seed: u64) -> (Vector3<f64>, DeviceMotion) {
-        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
-        let person = Person::random("sim01".into(), &mut rng);
-        let scenario = Scenario::new(0.0, 0.0, vec![Segment::stand(&person, 5.0)], vec![]).unwrap();
-        let mut path = PathSampler::new(&scenario, 0.005, &mut rng);
-        let state = path.next_state();
-        let body = state.frame.then(&Gait::new(&person).body(&state));
-        let motion = DeviceMotion::new(placement, &person, &mut rng);
-        let device = motion.device(0.0, &state, &body);
-        (device.specific_force(GRAVITY_M_S2) / GRAVITY_M_S2, motion)
-    }
-
-    #[test]
-    fn devices_sit_the_way_they_are_carried() {
-        for seed in 0..5 {
-            // Screen up, tilted toward the face: gravity on +z and +y.
-            let (f, _) = at_rest(Placement::Handheld, seed);
-            assert!(f.z > 0.5 && f.y > 0.2, "handheld {f}");
-            // Upright (either way up) in the pocket, screen toward the thigh.
-            let (f, _) = at_rest(Placement::Pocket, seed);
-            assert!(f.y.abs() > 0.9, "pocket {f}");
-            // Chest: upright, screen out. Head: upright.
-            for p in [Placement::Body, Placement::Head] {
-                let (f, _) = at_rest(p, seed);
-                assert!(f.y > 0.9, "{p} {f}");
-            }
-            // Trolley: lying flat, screen up. Swinging hand: top forward, x up.
-            let (f, _) = at_rest(Placement::Trolley, seed);
-            assert!(f.z > 0.95, "trolley {f}");
-            let (f, _) = at_rest(Placement::HandheldFast, seed);
-            assert!(f.x > 0.95, "handheld fast {f}");
-        }
-    }
-
-    #[test]
-    fn placement_motion_stays_under_the_decimation_pass_band_and_names_round_trip() {
-        for p in Placement::ALL {
-            let (_, motion) = at_rest(p, 1);
-            assert!(motion.max_frequency_hz() < MAX_MOTION_FREQUENCY_HZ, "{p}");
-            assert_eq!(p.name().parse::<Placement>().unwrap(), p);
-            assert_eq!(p.ridi_name().parse::<Placement>().unwrap(), p);
-            assert!(!p.ridi_name().ends_with(|c: char| c.is_ascii_digit()));
-        }
-        assert!("sofa".parse::<Placement>().is_err());
     }
 }

@@ -199,3 +199,60 @@ pub fn simulate_sequence(spec: &SequenceSpec) -> Result<SimulatedSequence> {
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    //! The placements' tests: here rather than in `placement`, because they use this module's
+    //! constants and this module uses `placement`.
+
+    use super::*;
+    use crate::simulator::path::Segment;
+    use strum::VariantArray;
+
+    /// The device frame's specific force, standing still (gait 0) at time 0.
+    fn at_rest(placement: Placement, seed: u64) -> (Vector3<f64>, DeviceMotion) {
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let person = Person::random("sim01".into(), &mut rng);
+        let scenario = Scenario::new(0.0, 0.0, vec![Segment::stand(&person, 5.0)], vec![]).unwrap();
+        let mut path = PathSampler::new(&scenario, 0.005, &mut rng);
+        let state = path.next_state();
+        let body = state.frame.then(&Gait::new(&person).body(&state));
+        let motion = DeviceMotion::new(placement, &person, &mut rng);
+        let device = motion.device(0.0, &state, &body);
+        (device.specific_force(GRAVITY_M_S2) / GRAVITY_M_S2, motion)
+    }
+
+    #[test]
+    fn devices_sit_the_way_they_are_carried() {
+        for seed in 0..5 {
+            // Screen up, tilted toward the face: gravity on +z and +y.
+            let (f, _) = at_rest(Placement::Handheld, seed);
+            assert!(f.z > 0.5 && f.y > 0.2, "handheld {f}");
+            // Upright (either way up) in the pocket, screen toward the thigh.
+            let (f, _) = at_rest(Placement::Pocket, seed);
+            assert!(f.y.abs() > 0.9, "pocket {f}");
+            // Chest: upright, screen out. Head: upright.
+            for p in [Placement::Body, Placement::Head] {
+                let (f, _) = at_rest(p, seed);
+                assert!(f.y > 0.9, "{p} {f}");
+            }
+            // Trolley: lying flat, screen up. Swinging hand: top forward, x up.
+            let (f, _) = at_rest(Placement::Trolley, seed);
+            assert!(f.z > 0.95, "trolley {f}");
+            let (f, _) = at_rest(Placement::HandheldFast, seed);
+            assert!(f.x > 0.95, "handheld fast {f}");
+        }
+    }
+
+    #[test]
+    fn placement_motion_stays_under_the_decimation_pass_band_and_names_round_trip() {
+        for &p in Placement::VARIANTS {
+            let (_, motion) = at_rest(p, 1);
+            assert!(motion.max_frequency_hz() < MAX_MOTION_FREQUENCY_HZ, "{p}");
+            assert_eq!(p.name().parse::<Placement>().unwrap(), p);
+            assert_eq!(p.ridi_name().parse::<Placement>().unwrap(), p);
+            assert!(!p.ridi_name().ends_with(|c: char| c.is_ascii_digit()));
+        }
+        assert!("sofa".parse::<Placement>().is_err());
+    }
+}

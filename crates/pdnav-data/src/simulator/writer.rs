@@ -7,15 +7,16 @@
 //! delivers them as 32-bit floats) and the pose at double precision, each as the shortest decimal
 //! that reads back to the same number (ryu), which keeps the files small and the writing fast.
 
-use std::fs::{self, File};
-use std::io::{BufWriter, Write};
+use std::fs;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
+use pdnav_core::io::atomic::write_file;
 
 use super::sequence::SimulatedSequence;
-use crate::loaders::split::Split;
-use crate::{Error, Result};
+use crate::loaders::lists::{list_file, Split, TRAIN_VAL_TEST_LISTS};
+use crate::Result;
 
 /// Where RIDI keeps its sequence folders, under the data set root.
 pub const RIDI_SEQUENCES_DIR: &str = "datasets/data_publish_v2";
@@ -23,7 +24,6 @@ pub const RIDI_SEQUENCES_DIR: &str = "datasets/data_publish_v2";
 pub const RIDI_HEADER: &str = ",time,gyro_x,gyro_y,gyro_z,acce_x,acce_y,acce_z,linacce_x,linacce_y,\
 linacce_z,grav_x,grav_y,grav_z,magnet_x,magnet_y,magnet_z,pos_x,pos_y,pos_z,ori_w,ori_x,ori_y,ori_z,\
 rv_w,rv_x,rv_y,rv_z";
-const WRITE_BUFFER_BYTES: usize = 1 << 20;
 
 /// The folder of sequence `name` under the data set `root`.
 pub fn sequence_dir(root: &Path, name: &str) -> PathBuf {
@@ -37,39 +37,26 @@ pub fn sequence_csv(root: &Path, name: &str) -> PathBuf {
 
 /// RIDI's split list file for `split` (train, val or test).
 pub fn split_list_path(root: &Path, split: Split) -> Result<PathBuf> {
-    let file = match split {
-        Split::Train => "train_list.txt",
-        Split::Val => "val_list.txt",
-        Split::Test => "test_list.txt",
-        other => return Err(Error::invalid(format!("RIDI has no {other} split"))),
-    };
-    Ok(root.join(file))
+    Ok(root.join(list_file("RIDI", split, &TRAIN_VAL_TEST_LISTS)?))
 }
 
-fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// Writes `seq` as a RIDI `data.csv` at `path` (parent folders created); returns the byte count.
+/// Writes `seq` as a RIDI `data.csv` at `path` (parent folders created), atomically; returns
+/// the byte count.
 pub fn write_ridi_csv(path: &Path, seq: &SimulatedSequence) -> Result<u64> {
-    if let Some(dir) = path.parent() {
-        fs::create_dir_all(dir).map_err(io_error(dir))?;
-    }
-    let file = File::create(path).map_err(io_error(path))?;
-    let mut out = CountingWriter {
-        inner: BufWriter::with_capacity(WRITE_BUFFER_BYTES, file),
-        bytes: 0,
-    };
+    let bytes = ridi_csv(seq);
+    write_file(path, &bytes)?;
+    Ok(bytes.len() as u64)
+}
+
+/// The text of a RIDI `data.csv` for `seq`.
+fn ridi_csv(seq: &SimulatedSequence) -> Vec<u8> {
     let mut row = Row {
         line: Vec::with_capacity(512),
         ryu: ryu::Buffer::new(),
     };
-    row.line.extend_from_slice(RIDI_HEADER.as_bytes());
-    row.line.push(b'\n');
-    out.write(&row.line).map_err(io_error(path))?;
+    let mut out = Vec::with_capacity((seq.len() + 1) * 400);
+    out.extend_from_slice(RIDI_HEADER.as_bytes());
+    out.push(b'\n');
     for i in 0..seq.len() {
         row.line.clear();
         row.int(i as i64);
@@ -90,15 +77,14 @@ pub fn write_ridi_csv(path: &Path, seq: &SimulatedSequence) -> Result<u64> {
         if let Some(last) = row.line.last_mut() {
             *last = b'\n';
         }
-        out.write(&row.line).map_err(io_error(path))?;
+        out.extend_from_slice(&row.line);
     }
-    out.inner.flush().map_err(io_error(path))?;
-    Ok(out.bytes)
+    out
 }
 
 /// Writes a split list: one sequence name a line. An identical list is left alone and a new one
-/// replaces the old by renaming, so that processes reading the data set while another prepares it
-/// (the demo's side-by-side trainings) never see a half-written list.
+/// replaces the old atomically, so that processes reading the data set while another prepares
+/// it (the demo's side-by-side trainings) never see a half-written list.
 pub fn write_split_list(path: &Path, names: &[&str]) -> Result<()> {
     let mut text = String::new();
     for n in names {
@@ -108,23 +94,7 @@ pub fn write_split_list(path: &Path, names: &[&str]) -> Result<()> {
     if fs::read_to_string(path).is_ok_and(|old| old == text) {
         return Ok(());
     }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(format!(".tmp{}", std::process::id()));
-    let tmp = PathBuf::from(tmp);
-    fs::write(&tmp, text).map_err(io_error(&tmp))?;
-    fs::rename(&tmp, path).map_err(io_error(path))
-}
-
-struct CountingWriter<W: Write> {
-    inner: W,
-    bytes: u64,
-}
-
-impl<W: Write> CountingWriter<W> {
-    fn write(&mut self, data: &[u8]) -> std::io::Result<()> {
-        self.bytes += data.len() as u64;
-        self.inner.write_all(data)
-    }
+    Ok(write_file(path, text.as_bytes())?)
 }
 
 /// One CSV line being formatted.

@@ -13,12 +13,25 @@
 use nalgebra::UnitQuaternion;
 use serde::{Deserialize, Serialize};
 
-use super::window::{Window, AXES};
-use super::yaw_augmentation::rotate_yaw;
+use super::rotation::rotate_yaw;
+use super::window::Window;
 use crate::Recording;
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    Serialize,
+    Deserialize,
+    strum::IntoStaticStr,
+    strum::Display,
+    strum::VariantArray,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case")]
 pub enum WindowFrame {
     /// The world frame of the input (the paper's).
     #[default]
@@ -30,10 +43,7 @@ pub enum WindowFrame {
 impl WindowFrame {
     /// The name a configuration file gives it.
     pub fn name(self) -> &'static str {
-        match self {
-            WindowFrame::World => "world",
-            WindowFrame::Heading => "heading",
-        }
+        self.into()
     }
 
     /// The rotation about world z (rad) that takes the world frame into this frame for the
@@ -64,24 +74,21 @@ pub fn device_heading(orientation: &UnitQuaternion<f64>) -> f64 {
     x.y.atan2(x.x)
 }
 
-/// Rotates every xyz triplet of `(3k, length)` row-major channels by `yaw` about z:
-/// `(x, y, z) -> (x cos ψ − y sin ψ, x sin ψ + y cos ψ, z)`.
-pub fn rotate_triplets(data: &mut [f32], length: usize, yaw: f64) {
-    let (sin, cos) = yaw.sin_cos();
-    for triplet in data.chunks_exact_mut(AXES * length) {
-        let (xs, rest) = triplet.split_at_mut(length);
-        for (x, y) in xs.iter_mut().zip(&mut rest[..length]) {
-            let (x0, y0) = (f64::from(*x), f64::from(*y));
-            *x = (x0 * cos - y0 * sin) as f32;
-            *y = (x0 * sin + y0 * cos) as f32;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::Vector3;
+    use strum::VariantArray;
+
+    #[test]
+    fn names_are_the_configuration_names() {
+        let names: Vec<_> = WindowFrame::VARIANTS.iter().map(|f| f.name()).collect();
+        assert_eq!(names, ["world", "heading"]);
+        for &f in WindowFrame::VARIANTS {
+            assert_eq!(f.to_string(), f.name());
+            assert_eq!(serde_json::to_string(&f).unwrap(), format!("\"{f}\""));
+        }
+    }
 
     #[test]
     fn heading_is_the_yaw_of_the_device_x_axis() {
@@ -93,18 +100,5 @@ mod tests {
         let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.8)
             * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.3);
         assert!((device_heading(&q) - 0.8).abs() < 1e-12);
-    }
-
-    #[test]
-    fn triplets_turn_by_the_rotation_matrix() {
-        // Two triplets of length 2: (1, 0, 5) and (0, 2, -1) at both samples.
-        let mut data = vec![1.0, 1.0, 0.0, 0.0, 5.0, 5.0, 0.0, 0.0, 2.0, 2.0, -1.0, -1.0];
-        rotate_triplets(&mut data, 2, std::f64::consts::FRAC_PI_2);
-        let expected = [
-            0.0, 0.0, 1.0, 1.0, 5.0, 5.0, -2.0, -2.0, 0.0, 0.0, -1.0, -1.0,
-        ];
-        for (a, b) in data.iter().zip(expected) {
-            assert!((a - b).abs() < 1e-6, "{data:?}");
-        }
     }
 }

@@ -13,17 +13,19 @@
 
 mod batch;
 mod frame;
+mod rotation;
 mod standardization;
 mod tiling;
 mod window;
 mod yaw_augmentation;
 
 pub use batch::Batch;
-pub use frame::{device_heading, rotate_triplets, WindowFrame};
+pub use frame::{device_heading, WindowFrame};
+pub use rotation::{rotate_triplets, rotate_yaw};
 pub use standardization::{
     Standardization, PAPER_ACC_STD, PAPER_ANG_VEL_STD, PAPER_GYRO_STD, PAPER_STD_SCALING,
     PAPER_VEL_STD,
 };
 pub use tiling::{stitch, Tile, Tiling, WindowConfig, TEST_STRIDE, TRAIN_STRIDE, WINDOW_LENGTH};
 pub use window::{Window, AXES, CHANNELS, REST_SPEED_M_S};
-pub use yaw_augmentation::{rotate_yaw, YawAugmentation};
+pub use yaw_augmentation::YawAugmentation;

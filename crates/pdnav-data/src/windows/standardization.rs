@@ -14,11 +14,9 @@
 //! constant DC value on world z, is removed as that feature's mean, so the specific-force
 //! divisor measures motion, not gravity. With the yaw augmentation the velocity's DC features
 //! have standard deviation `15 × rms speed / √2` (the Hann window sums to 15): the paper's
-//! 13.15 is a walk at about 1.24 m/s, and on the shared OxIOD recordings the computed value is
-//! within 1 % of that prediction. Pooling all values of an axis instead (standard deviations
-//! before the ×5, all 12 OxIOD recordings) gives 27.3 for specific force (gravity dominates) and
-//! 1.5 for velocity, against the paper's 5.78 and 13.15; the element-wise reading gives 10.3
-//! and 8.0 (OxIOD walks slowly, at 0.73 m/s, and turns a lot).
+//! 13.15 is a walk at about 1.24 m/s. Pooling all values of an axis instead lets gravity
+//! dominate the specific-force divisor and makes the velocity divisor far smaller than the
+//! paper's.
 //!
 //! Pass the windows as the network sees them (yaw-augmented): the horizontal statistics depend
 //! on the heading distribution.
@@ -179,24 +177,14 @@ impl Standardization {
         }
     }
 
-    /// Writes the divisors as JSON (e.g. beside a checkpoint).
+    /// Writes the divisors as JSON (e.g. beside a checkpoint), atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::file(path, format!("cannot serialise standardisation: {e}")))?;
-        std::fs::write(path, text).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        Ok(pdnav_core::io::write_json(path, self)?)
     }
 
     /// Reads divisors written by [`Standardization::save`], checking them.
     pub fn load(path: &Path) -> Result<Standardization> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let standardization: Standardization = serde_json::from_str(&text)
-            .map_err(|e| Error::parse(path, e.line(), format!("standardisation JSON: {e}")))?;
+        let standardization: Standardization = pdnav_core::io::read_json(path)?;
         standardization.validate().map_err(|e| e.with_file(path))?;
         Ok(standardization)
     }

@@ -12,17 +12,8 @@ use std::f64::consts::TAU;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
-use super::frame::rotate_triplets;
+use super::rotation::rotate_yaw;
 use super::window::Window;
-
-/// Rotates every xyz triplet of `window` (inputs and labels) by `yaw` radians about world z:
-/// `(x, y, z) -> (x cos ψ − y sin ψ, x sin ψ + y cos ψ, z)`.
-pub fn rotate_yaw(window: &mut Window, yaw: f64) {
-    let length = window.length;
-    for data in std::iter::once(&mut window.x).chain(window.y.as_mut()) {
-        rotate_triplets(data, length, yaw);
-    }
-}
 
 /// A seeded source of random yaw rotations: the same seed gives the same rotations in the same
 /// order (for a given version of `rand`'s `StdRng`).

@@ -7,10 +7,10 @@
 //! The whole batch shares one timestep per step. The sampler is rank-generic: `Tensor<D>`.
 
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::schedule::NoiseSchedule;
+use crate::{Error, Result};
 
 /// Largest number of inference steps the sampler accepts.
 pub const MAX_INFERENCE_STEPS: usize = 50;
@@ -20,7 +20,7 @@ pub const MAX_INFERENCE_STEPS: usize = 50;
 #[serde(rename_all = "kebab-case")]
 pub enum SolverOrder {
     /// First order (DDIM-equivalent). What the authors' loop really ran: it called `set_timesteps`
-    /// before every step, which wiped the multistep history (official-code.md §4).
+    /// before every step, which wiped the multistep history (docs/MODEL.md, authors' code §9).
     First,
     /// Second-order multistep (the paper's setting): the first step is first order for lack of history.
     #[default]
@@ -71,7 +71,7 @@ impl DpmSolverPlusPlus {
     /// half to even: 166.5 → 166 at 6 steps), then σ/α at those timesteps and a final 0.
     pub fn set_timesteps(&self, steps: usize) -> Result<InferenceSchedule> {
         if !(1..=MAX_INFERENCE_STEPS).contains(&steps) {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "DPM-Solver++ needs 1 to {MAX_INFERENCE_STEPS} inference steps, got {steps}"
             )));
         }
@@ -146,12 +146,12 @@ impl<const D: usize> DpmSolverRun<D> {
     pub fn step(&mut self, x0: Tensor<D>, sample: Tensor<D>) -> Result<Tensor<D>> {
         let steps = self.plan.timesteps.len();
         if self.index >= steps {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "DPM-Solver++ run already finished its {steps} steps"
             )));
         }
         if x0.dims() != sample.dims() {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "DPM-Solver++ step: model output shape {:?} differs from sample shape {:?}",
                 x0.dims(),
                 sample.dims()

@@ -4,11 +4,13 @@ use std::fmt;
 use std::str::FromStr;
 
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
 use super::schedule::NoiseSchedule;
+use crate::error::alternatives;
+use crate::spectra::shape;
+use crate::{Error, Result};
 
 /// x_t = α_t·x₀ + σ_t·ε with one timestep per sample (`timesteps[b]` for batch row `b`, dim 0).
 pub fn add_noise<const D: usize>(
@@ -18,14 +20,9 @@ pub fn add_noise<const D: usize>(
     timesteps: &[usize],
 ) -> Result<Tensor<D>> {
     let dims = x0.dims();
-    if noise.dims() != dims {
-        return Err(Error::invalid(format!(
-            "add_noise: noise shape {:?} differs from x0 shape {dims:?}",
-            noise.dims()
-        )));
-    }
+    shape::check_same("add_noise: noise", noise.dims(), "x0", dims)?;
     if timesteps.len() != dims[0] {
-        return Err(Error::invalid(format!(
+        return Err(Error::invalid_input(format!(
             "add_noise: {} timesteps for a batch of {}",
             timesteps.len(),
             dims[0]
@@ -52,10 +49,22 @@ pub fn add_noise<const D: usize>(
 /// How training timesteps are drawn.
 ///
 /// The paper (Algorithm 1) samples t uniformly; the authors' code only ever trains at t = 0
-/// (official-code.md §0.1). The variants keep both so they can be compared, and add one weighted
+/// (docs/MODEL.md, authors' code §1). The variants keep both so they can be compared, and add one weighted
 /// towards the timestep where inference starts.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+///
+/// Named in kebab case (`"uniform"`, `"zero"`, `"authors-quirk"`, `"terminal-mix"`) by serde and
+/// by the text form ([`Display`](fmt::Display) / [`FromStr`]) alike; the text form of
+/// `TerminalMix` is `terminal-mix:SHARE`.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, strum::EnumDiscriminants,
+)]
 #[serde(rename_all = "kebab-case")]
+#[strum_discriminants(
+    name(TimestepsKind),
+    vis(pub(crate)),
+    derive(strum::EnumString, strum::IntoStaticStr, strum::VariantNames),
+    strum(serialize_all = "kebab-case")
+)]
 pub enum TrainingTimesteps {
     /// The paper: t ~ U{0, …, T−1} per sample (0-based; the paper's U{1..T}).
     #[default]
@@ -121,15 +130,21 @@ impl TrainingTimesteps {
         }
     }
 
+    /// The variant's name, `"uniform"`, ..., `"terminal-mix"` (without the share).
+    pub fn name(self) -> &'static str {
+        TimestepsKind::from(self).into()
+    }
+
     /// An error unless the variant's parameter is valid.
     pub fn validate(self) -> Result<()> {
         match self {
             TrainingTimesteps::TerminalMix { terminal_share }
                 if !(0.0..=1.0).contains(&terminal_share) =>
             {
-                Err(Error::invalid(format!(
-                    "training timesteps terminal-mix: terminal_share must be in [0, 1], got \
-                     {terminal_share}"
+                Err(Error::invalid_config(format!(
+                    "training timesteps {}: terminal_share must be in [0, 1], got \
+                     {terminal_share}",
+                    self.name()
                 )))
             }
             _ => Ok(()),
@@ -137,44 +152,53 @@ impl TrainingTimesteps {
     }
 }
 
-/// Name of the [`TrainingTimesteps::TerminalMix`] variant; its text form is `terminal-mix:SHARE`.
-const TERMINAL_MIX: &str = "terminal-mix";
-
+/// `uniform`, `zero`, `authors-quirk` or `terminal-mix:SHARE`.
 impl fmt::Display for TrainingTimesteps {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            TrainingTimesteps::Uniform => f.write_str("uniform"),
-            TrainingTimesteps::Zero => f.write_str("zero"),
-            TrainingTimesteps::AuthorsQuirk => f.write_str("authors-quirk"),
             TrainingTimesteps::TerminalMix { terminal_share } => {
-                write!(f, "{TERMINAL_MIX}:{terminal_share}")
+                write!(f, "{}:{terminal_share}", self.name())
             }
+            _ => f.write_str(self.name()),
         }
     }
 }
 
+/// The [`Display`](fmt::Display) form, checked with [`TrainingTimesteps::validate`].
 impl FromStr for TrainingTimesteps {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
-        let parsed = match s.split_once(':') {
-            Some((TERMINAL_MIX, share)) => share
+        let (name, share) = match s.split_once(':') {
+            Some((name, share)) => (name, Some(share)),
+            None => (s, None),
+        };
+        let parsed = match (name.parse::<TimestepsKind>().ok(), share) {
+            (Some(TimestepsKind::Uniform), None) => Some(TrainingTimesteps::Uniform),
+            (Some(TimestepsKind::Zero), None) => Some(TrainingTimesteps::Zero),
+            (Some(TimestepsKind::AuthorsQuirk), None) => Some(TrainingTimesteps::AuthorsQuirk),
+            (Some(TimestepsKind::TerminalMix), Some(share)) => share
                 .trim()
                 .parse::<f64>()
                 .ok()
                 .map(|terminal_share| TrainingTimesteps::TerminalMix { terminal_share }),
-            _ => [
-                TrainingTimesteps::Uniform,
-                TrainingTimesteps::Zero,
-                TrainingTimesteps::AuthorsQuirk,
-            ]
-            .into_iter()
-            .find(|v| v.to_string() == s),
+            _ => None,
         };
         let value = parsed.ok_or_else(|| {
-            Error::invalid(format!(
-                "unknown training timesteps '{s}' (expected uniform, zero, authors-quirk or \
-                 {TERMINAL_MIX}:SHARE)"
+            let mix: &str = TimestepsKind::TerminalMix.into();
+            let forms: Vec<String> = <TimestepsKind as strum::VariantNames>::VARIANTS
+                .iter()
+                .map(|&v| {
+                    if v == mix {
+                        format!("{v}:SHARE")
+                    } else {
+                        v.to_string()
+                    }
+                })
+                .collect();
+            Error::invalid_config(format!(
+                "unknown training timesteps '{s}' (expected {})",
+                alternatives(&forms)
             ))
         })?;
         value.validate()?;

@@ -4,7 +4,7 @@
 //! All scalar maths is f64. diffusers computes the same quantities in f32, so its tables differ from
 //! these by f32 rounding (≤ 6e-7 on betas and ᾱ).
 
-use pdnav_core::{Error, Result};
+use crate::{Error, Result};
 
 /// Training timesteps of the paper's diffusion process (T).
 pub const NUM_TRAIN_TIMESTEPS: usize = 1000;
@@ -35,7 +35,7 @@ impl NoiseSchedule {
     /// [`TERMINAL_ALPHA_CUMPROD`]. Needs at least 2 timesteps (the rescale pins both ends).
     pub fn squared_cosine_zero_snr(num_train_timesteps: usize) -> Result<Self> {
         if num_train_timesteps < 2 {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "noise schedule needs at least 2 training timesteps, got {num_train_timesteps}"
             )));
         }
@@ -94,7 +94,7 @@ impl NoiseSchedule {
 
     fn alpha_cumprod(&self, t: usize) -> Result<f64> {
         self.alphas_cumprod.get(t).copied().ok_or_else(|| {
-            Error::invalid(format!(
+            Error::invalid_input(format!(
                 "timestep {t} out of range for a {}-step noise schedule",
                 self.num_train_timesteps()
             ))

@@ -7,13 +7,13 @@
 
 use burn::module::Param;
 use burn::prelude::*;
-use pdnav_core::Result;
 use pdnav_data::windows::AXES;
 
 use super::terms::{cosine_dissimilarity, huber};
 use super::LossConfig;
 use crate::spectra::shape;
 use crate::spectra::{StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS};
+use crate::Result;
 
 /// Loss terms per modality.
 const TERMS_PER_MODALITY: usize = 5;
@@ -27,7 +27,8 @@ pub const TERMS: [&str; TERMS_PER_MODALITY] = [
 ];
 
 /// The two predicted quantities, in channel order (and log-variance row order).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, strum::IntoStaticStr)]
+#[strum(serialize_all = "snake_case")]
 pub enum Modality {
     Velocity,
     AngularVelocity,
@@ -36,11 +37,9 @@ pub enum Modality {
 impl Modality {
     pub const ALL: [Modality; 2] = [Modality::Velocity, Modality::AngularVelocity];
 
+    /// `"velocity"` or `"angular_velocity"`, the first part of the loss parts' names.
     pub fn name(self) -> &'static str {
-        match self {
-            Modality::Velocity => "velocity",
-            Modality::AngularVelocity => "angular_velocity",
-        }
+        self.into()
     }
 
     fn index(self) -> usize {
@@ -154,8 +153,9 @@ impl DualDomainLoss {
             ],
         )?;
         shape::check_same(
-            "dual-domain loss: predicted vs target spectrum",
+            "dual-domain loss: predicted spectrum",
             pred_spec.dims(),
+            "target spectrum",
             target_spec.dims(),
         )?;
         let [batch, ..] = pred_spec.dims();
@@ -165,8 +165,9 @@ impl DualDomainLoss {
             [Some(batch), Some(SPECTRUM_CHANNELS), None],
         )?;
         shape::check_same(
-            "dual-domain loss: predicted vs target window",
+            "dual-domain loss: predicted window",
             pred_time.dims(),
+            "target window",
             target_time.dims(),
         )?;
 

@@ -10,7 +10,6 @@
 use std::time::{Duration, Instant};
 
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use serde::Serialize;
@@ -21,6 +20,7 @@ use crate::spectra::{
     from_unet_output, to_unet_input, StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS,
 };
 use crate::text::CONTEXT_LENGTH;
+use crate::{Error, Result};
 
 /// The timed iterations of one (configuration, batch) case.
 #[derive(Clone, Debug, Serialize)]
@@ -69,7 +69,7 @@ pub fn time_denoising_pass(
     iterations: usize,
 ) -> Result<PassTimings> {
     if batch == 0 || iterations == 0 {
-        return Err(Error::invalid(format!(
+        return Err(Error::invalid_input(format!(
             "bench: batch and iterations must be positive, got {batch} and {iterations}"
         )));
     }

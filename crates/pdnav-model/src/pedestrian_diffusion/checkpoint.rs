@@ -5,19 +5,16 @@
 //! weights file it came from, and loading reads it from there again.
 
 use std::fs;
-use std::path::{Path, PathBuf};
-
-use burn::prelude::*;
-use burn::store::{ApplyError, ModuleSnapshot, PathFilter, SafetensorsStore};
-use pdnav_core::{Error, Result};
+use std::path::Path;
 
 use super::config::PdConfig;
 use super::model::PedestrianDiffusion;
+use crate::model_folder::{read_config, write_config, ModelKind};
+use crate::{Error, Result};
+use burn::prelude::*;
+use burn::store::{ApplyError, ModuleSnapshot, PathFilter, SafetensorsStore};
 
-/// File of the weights inside a model directory.
-pub const WEIGHTS_FILE: &str = "model.safetensors";
-/// File of the configuration inside a model directory.
-pub const CONFIG_FILE: &str = "config.json";
+pub use crate::model_folder::{CONFIG_FILE, MODEL_FILE};
 
 /// Writes `dir/model.safetensors` and `dir/config.json` (creating `dir`); each file is written
 /// to a temporary sibling and renamed into place, so an interrupted save leaves the previous
@@ -26,26 +23,20 @@ pub fn save_pd(dir: &Path, model: &PedestrianDiffusion, cfg: &PdConfig) -> Resul
     cfg.validate()?;
     let vae = model.vae_encoder.config();
     if vae != cfg.vae {
-        return Err(Error::invalid(format!(
+        return Err(Error::invalid_input(format!(
             "save_pd: the model's VAE encoder ({vae:?}) is not the configuration's ({:?})",
             cfg.vae
         )));
     }
-    fs::create_dir_all(dir).map_err(|source| Error::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
-    let weights = dir.join(WEIGHTS_FILE);
+    fs::create_dir_all(dir).map_err(Error::io(dir))?;
+    let weights = dir.join(MODEL_FILE);
     let mut store = SafetensorsStore::from_file(&weights)
         .filter(checkpointed())
         .overwrite(true);
-    model.save_into(&mut store).map_err(|e| Error::File {
-        path: weights.clone(),
-        msg: format!("writing the weights: {e}"),
-    })?;
-    let json = serde_json::to_string_pretty(cfg)
-        .map_err(|e| Error::invalid(format!("serialising the model config: {e}")))?;
-    write_atomically(&dir.join(CONFIG_FILE), json.as_bytes())
+    model
+        .save_into(&mut store)
+        .map_err(|e| Error::bad_file(&weights, format!("writing the weights: {e}")))?;
+    write_config(dir, ModelKind::Pd, cfg)
 }
 
 /// Reads a model directory written by [`save_pd`] onto `device`.
@@ -56,78 +47,65 @@ pub fn save_pd(dir: &Path, model: &PedestrianDiffusion, cfg: &PdConfig) -> Resul
 /// and tensors in the file that the configured model does not have.
 pub fn load_pd(dir: &Path, device: &Device) -> Result<(PdConfig, PedestrianDiffusion)> {
     if !dir.is_dir() {
-        return Err(Error::File {
-            path: dir.to_path_buf(),
-            msg: "no such model directory".into(),
-        });
+        return Err(Error::bad_file(dir, "no such model directory"));
     }
     let config_path = dir.join(CONFIG_FILE);
-    let text = read_existing(&config_path)?;
-    let cfg: PdConfig = serde_json::from_str(&text).map_err(|e| Error::Parse {
-        path: config_path.clone(),
-        line: e.line(),
-        msg: format!("invalid model config: {e}"),
-    })?;
-    cfg.validate().map_err(|e| Error::File {
-        path: config_path.clone(),
-        msg: e.to_string(),
-    })?;
-    let weights = dir.join(WEIGHTS_FILE);
+    let cfg: PdConfig = read_config(dir, ModelKind::Pd)?;
+    cfg.validate()
+        .map_err(|e| Error::bad_file(&config_path, e.to_string()))?;
+    let weights = dir.join(MODEL_FILE);
     if !weights.is_file() {
-        return Err(Error::File {
-            path: weights,
-            msg: "missing weights file".into(),
-        });
+        return Err(Error::bad_file(&weights, "missing weights file"));
     }
     let mut model = PedestrianDiffusion::new(&cfg, device)?;
     let mut store = SafetensorsStore::from_file(&weights)
         .filter(checkpointed())
         .allow_partial(true)
         .validate(false);
-    let result = model.load_from(&mut store).map_err(|e| Error::File {
-        path: weights.clone(),
-        msg: format!("unreadable weights: {e}"),
-    })?;
-    let fail = |msg: String| {
-        Err(Error::File {
-            path: weights.clone(),
-            msg,
-        })
-    };
+    let result = model
+        .load_from(&mut store)
+        .map_err(|e| Error::bad_file(&weights, format!("unreadable weights: {e}")))?;
     if let Some(e) = result.errors.first() {
-        return fail(match e {
+        let others = result.errors.len() - 1;
+        return Err(match e {
             ApplyError::ShapeMismatch {
                 path,
                 expected,
                 found,
-            } => format!(
-                "tensor '{path}' has shape {:?} in the file, the configured model expects {:?} \
-                 ({} errors in all)",
-                found.as_slice(),
-                expected.as_slice(),
-                result.errors.len()
+            } => Error::WeightShapeMismatch {
+                path: weights,
+                tensor: path.clone(),
+                expected: expected.as_slice().to_vec(),
+                actual: found.as_slice().to_vec(),
+                others,
+            },
+            other => Error::bad_file(
+                &weights,
+                format!("{other} ({} errors in all)", result.errors.len()),
             ),
-            other => format!("{other} ({} errors in all)", result.errors.len()),
         });
     }
-    let names: Vec<&str> = result
+    let missing: Vec<String> = result
         .missing
         .iter()
-        .map(|(p, _)| p.as_str())
+        .map(|(p, _)| p.clone())
         .filter(|p| !from_clip_file(p))
         .collect();
-    if !names.is_empty() {
-        return fail(format!(
-            "{} tensor(s) of the configured model are missing: {}",
-            names.len(),
-            names.join(", ")
-        ));
+    if !missing.is_empty() {
+        return Err(Error::MissingTensor {
+            path: weights,
+            tensors: missing,
+            context: "the configured model needs them".into(),
+        });
     }
     if !result.unused.is_empty() {
-        return fail(format!(
-            "{} tensor(s) in the file are not in the configured model: {}",
-            result.unused.len(),
-            result.unused.join(", ")
+        return Err(Error::bad_file(
+            &weights,
+            format!(
+                "{} tensor(s) in the file are not in the configured model: {}",
+                result.unused.len(),
+                result.unused.join(", ")
+            ),
         ));
     }
     // Loading maps every parameter; keep the VAE encoder frozen whatever the file's flags were.
@@ -144,35 +122,4 @@ fn checkpointed() -> PathFilter {
 /// configuration names.
 fn from_clip_file(path: &str) -> bool {
     path.starts_with("text.Clip.")
-}
-
-fn read_existing(path: &Path) -> Result<String> {
-    if !path.is_file() {
-        return Err(Error::File {
-            path: path.to_path_buf(),
-            msg: "missing file".into(),
-        });
-    }
-    fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Writes `bytes` to a sibling temporary file, then renames it over `path`.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut tmp = PathBuf::from(path);
-    tmp.set_file_name(format!(
-        ".{}.{}.tmp",
-        path.file_name()
-            .map(|n| n.to_string_lossy())
-            .unwrap_or_default(),
-        std::process::id()
-    ));
-    let io = |p: &Path| {
-        let p = p.to_path_buf();
-        move |source| Error::Io { path: p, source }
-    };
-    fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    fs::rename(&tmp, path).map_err(io(path))
 }

@@ -3,12 +3,12 @@
 
 use std::path::PathBuf;
 
-use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::diffusion::{
     DpmSolverConfig, TrainingTimesteps, MAX_INFERENCE_STEPS, NUM_TRAIN_TIMESTEPS,
 };
+use crate::error::alternatives;
 use crate::loss::LossConfig;
 use crate::spectra::{
     Standardization, StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS, UNET_INPUT_CHANNELS,
@@ -17,6 +17,7 @@ use crate::spectra::{
 use crate::text::{ClipTextConfig, EmbeddedTextConfig, TextEncoderConfig, UnknownCondition};
 use crate::unet::Unet3dConfig;
 use crate::vae::{LatentMode, VaeConfig};
+use crate::{Error, Result};
 
 /// The timestep the regression objective trains and predicts at. The last one, where the
 /// inference schedule of one DPM-Solver++ step evaluates the network, so that a regression model
@@ -26,6 +27,30 @@ pub const REGRESSION_TIMESTEP: usize = NUM_TRAIN_TIMESTEPS - 1;
 /// Suffix of the preset names of the regression ablation (`"paper-regression"`, ...).
 const REGRESSION_SUFFIX: &str = "-regression";
 
+/// The named configurations, by the name [`PdConfig::by_name`] takes and [`PdConfig::name`]
+/// records.
+#[derive(Clone, Copy, strum::EnumString, strum::IntoStaticStr, strum::VariantNames)]
+#[strum(serialize_all = "lowercase")]
+enum Preset {
+    Paper,
+    Small,
+    Tiny,
+}
+
+impl Preset {
+    fn name(self) -> String {
+        <&str>::from(self).to_string()
+    }
+
+    fn config(self) -> PdConfig {
+        match self {
+            Preset::Paper => PdConfig::paper(),
+            Preset::Small => PdConfig::small(),
+            Preset::Tiny => PdConfig::tiny(),
+        }
+    }
+}
+
 /// What the network is trained to do.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind")]
@@ -34,7 +59,7 @@ pub enum Objective {
     /// `y_t = α_t·y0 + σ_t·ε`, and inference runs DPM-Solver++ from pure noise.
     /// [`TrainingTimesteps::Uniform`] is the paper's Algorithm 1; [`TrainingTimesteps::AuthorsQuirk`]
     /// is what the authors' code trains (timestep embedding 0, noise level 999: a regression from
-    /// pure noise, official-code.md §0.1).
+    /// pure noise, docs/MODEL.md, authors' code §1).
     Diffusion {
         training_timesteps: TrainingTimesteps,
     },
@@ -73,7 +98,6 @@ pub struct PdConfig {
     /// How the frozen VAE encoder's `(μ, log σ²)` becomes the latent token, in training and at
     /// inference alike. `Mean` by default (deterministic); `Sample` is the authors' choice
     /// (they sample at training and test time, so their outputs are stochastic in z too).
-    #[serde(with = "latent_mode_serde")]
     pub latent_mode: LatentMode,
     /// The text condition for a recording whose profile is not known.
     pub unknown: UnknownCondition,
@@ -92,7 +116,7 @@ impl PdConfig {
     /// [`with_clip`](Self::with_clip) switches to CLIP given its weights file.
     pub fn paper() -> Self {
         Self {
-            name: "paper".into(),
+            name: Preset::Paper.name(),
             unet: Unet3dConfig::paper(),
             vae: VaeConfig::paper(),
             text: TextEncoderConfig::Embedded(EmbeddedTextConfig::default()),
@@ -112,7 +136,7 @@ impl PdConfig {
     pub fn small() -> Self {
         let context = 256;
         Self {
-            name: "small".into(),
+            name: Preset::Small.name(),
             unet: Unet3dConfig::small(),
             vae: VaeConfig {
                 hidden: 256,
@@ -130,7 +154,7 @@ impl PdConfig {
     pub fn tiny() -> Self {
         let context = 32;
         Self {
-            name: "tiny".into(),
+            name: Preset::Tiny.name(),
             unet: Unet3dConfig::tiny(),
             vae: VaeConfig {
                 hidden: 32,
@@ -149,17 +173,13 @@ impl PdConfig {
             Some(base) => (base, true),
             None => (name, false),
         };
-        let config = match base {
-            "paper" => Self::paper(),
-            "small" => Self::small(),
-            "tiny" => Self::tiny(),
-            _ => {
-                return Err(Error::invalid(format!(
-                    "unknown model configuration '{name}' (expected paper, small or tiny, \
-                     optionally with the suffix {REGRESSION_SUFFIX})"
-                )))
-            }
-        };
+        let config = base.parse::<Preset>().map(Preset::config).map_err(|_| {
+            Error::invalid_config(format!(
+                "unknown model configuration '{name}' (expected {}, optionally with the suffix \
+                 {REGRESSION_SUFFIX})",
+                alternatives(<Preset as strum::VariantNames>::VARIANTS)
+            ))
+        })?;
         Ok(if regression {
             config.regression()
         } else {
@@ -191,7 +211,7 @@ impl PdConfig {
     /// Checks that the parts fit together, naming the offending field.
     pub fn validate(&self) -> Result<()> {
         let fail = |msg: String| {
-            Err(Error::invalid(format!(
+            Err(Error::invalid_config(format!(
                 "model config '{}': {msg}",
                 self.name
             )))
@@ -284,30 +304,5 @@ pub(crate) fn text_context_dim(text: &TextEncoderConfig) -> usize {
         TextEncoderConfig::Clip { config, .. } => config.hidden_size,
         TextEncoderConfig::Embedded(e) => e.context_dim,
         TextEncoderConfig::None { context_dim } => *context_dim,
-    }
-}
-
-/// `LatentMode` as `"mean"` / `"sample"` (the VAE module's enum carries no serde derive).
-mod latent_mode_serde {
-    use serde::{Deserialize, Deserializer, Serializer};
-
-    use crate::vae::LatentMode;
-
-    pub fn serialize<S: Serializer>(mode: &LatentMode, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(match mode {
-            LatentMode::Mean => "mean",
-            LatentMode::Sample => "sample",
-        })
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<LatentMode, D::Error> {
-        match String::deserialize(d)?.as_str() {
-            "mean" => Ok(LatentMode::Mean),
-            "sample" => Ok(LatentMode::Sample),
-            other => Err(serde::de::Error::unknown_variant(
-                other,
-                &["mean", "sample"],
-            )),
-        }
     }
 }

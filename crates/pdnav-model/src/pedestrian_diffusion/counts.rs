@@ -1,12 +1,12 @@
 //! The model's size: parameters per part and FLOPs per window, for `pdnav model summary`.
 
 use burn::prelude::*;
-use pdnav_core::Result;
 use serde::Serialize;
 
 use super::config::PdConfig;
 use crate::text::{TextEncoderConfig, CONTEXT_LENGTH};
 use crate::unet::{unet_flops, SampleGeometry};
+use crate::Result;
 
 /// Parameters per part of [`PedestrianDiffusion`](super::PedestrianDiffusion).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -39,8 +39,7 @@ impl ParameterCounts {
 pub struct WindowFlops {
     pub unet: u64,
     pub vae_encoder: u64,
-    /// UNet + VAE encoder: the figure the paper's 23.37 G stands for (5.83 G measured on the
-    /// authors' code for the paper configuration).
+    /// UNet + VAE encoder: the quantity the paper reports as FLOPs per window.
     pub total: u64,
 }
 

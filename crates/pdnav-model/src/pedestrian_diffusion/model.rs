@@ -1,12 +1,11 @@
 //! The composite network: the spectral codec, the frozen VAE encoder, the text encoder, the
-//! conditional 3D UNet and the dual-domain loss, wired as in the paper (official-code.md §3.1).
+//! conditional 3D UNet and the dual-domain loss, wired as in the paper (docs/MODEL.md, authors' code §5).
 
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use burn::prelude::*;
 use pdnav_core::signal::WINDOW_SAMPLES;
-use pdnav_core::{Error, Result};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -22,6 +21,7 @@ use crate::spectra::{
 use crate::text::{conditioning_context, ClipTokenizer, TextEncoder, UnknownCondition};
 use crate::unet::Unet3d;
 use crate::vae::{LatentMode, VaeEncoder};
+use crate::{Error, Result};
 
 /// The settings a forward pass needs besides the weights.
 #[derive(Clone, Debug)]
@@ -53,7 +53,7 @@ pub struct PedestrianDiffusion {
 /// The value to minimise and its parts for logging.
 #[derive(Debug, Clone)]
 pub struct PdLossOutput {
-    /// The Kendall-weighted dual-domain loss (shape [1]); call `backward()` on it.
+    /// The Kendall-weighted dual-domain loss (shape `[1]`); call `backward()` on it.
     pub total: Tensor<1>,
     /// The ten raw terms `"<modality>/<term>"` (e.g. `"velocity/time"`), then the ten learned
     /// log-variances `"log_var/<modality>/<term>"`.
@@ -122,14 +122,14 @@ impl PedestrianDiffusion {
         let batch = check_window("IMU window", &imu)?;
         check_window("target window", &target)?;
         if target.dims() != imu.dims() {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "target window shape {:?} differs from IMU window shape {:?}",
                 target.dims(),
                 imu.dims()
             )));
         }
         if prompts.len() != batch && prompts.len() != 1 {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "{} prompts for a batch of {batch} windows (give one per window, or one)",
                 prompts.len()
             )));
@@ -176,7 +176,10 @@ impl PedestrianDiffusion {
         let numbers = Tensor::cat(values, 0)
             .into_data()
             .try_to_vec::<f32>()
-            .map_err(|e| Error::invalid(format!("reading the loss parts: {e:?}")))?;
+            .map_err(|e| Error::ReadBack {
+                what: "the loss parts".into(),
+                cause: format!("{e:?}"),
+            })?;
         Ok(PdLossOutput {
             total: out.total,
             parts: names
@@ -213,7 +216,7 @@ impl PedestrianDiffusion {
         seed: u64,
     ) -> Result<Tensor<3>> {
         if !(1..=MAX_INFERENCE_STEPS).contains(&steps) {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "inference needs 1 to {MAX_INFERENCE_STEPS} steps, got {steps}"
             )));
         }
@@ -249,7 +252,7 @@ impl PedestrianDiffusion {
     /// an error rather than silently cut.
     pub fn text_context(&self, prompts: &[String], device: &Device) -> Result<Tensor<3>> {
         if prompts.is_empty() {
-            return Err(Error::invalid(
+            return Err(Error::invalid_input(
                 "no prompts given (one per window, or one for all)",
             ));
         }
@@ -266,7 +269,7 @@ impl PedestrianDiffusion {
             .collect();
         let tokens = self.tokenizer.tokenize(&distinct);
         if let Some(i) = tokens.truncated.iter().position(|&t| t) {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "prompt \"{}\" has more than the 75 tokens the text encoder takes",
                 distinct[i]
             )));
@@ -333,10 +336,11 @@ impl PedestrianDiffusion {
 fn check_window(what: &str, x: &Tensor<3>) -> Result<usize> {
     let [b, c, n] = x.dims();
     if b == 0 || c != SPECTRUM_CHANNELS || n != WINDOW_SAMPLES {
-        return Err(Error::invalid(format!(
-            "{what} has shape {:?}, expected (B >= 1, {SPECTRUM_CHANNELS}, {WINDOW_SAMPLES})",
-            x.dims()
-        )));
+        return Err(Error::ShapeMismatch {
+            tensor: what.to_string(),
+            expected: format!("(B >= 1, {SPECTRUM_CHANNELS}, {WINDOW_SAMPLES})"),
+            actual: x.dims().to_vec(),
+        });
     }
     Ok(b)
 }

@@ -9,7 +9,8 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
+
+use crate::{Error, Result};
 
 /// Every tensor parameter's id, keyed by its module path (`"unet.conv_in.weight"`; enum variants
 /// and vector indices are path segments too, e.g. `"text.Embedded.transformer.layers.0..."`).
@@ -31,7 +32,7 @@ pub fn restore_param_ids<M: Module>(model: M, ids: &BTreeMap<String, u64>) -> Re
     };
     let model = model.map(&mut mapper);
     if !mapper.missing.is_empty() {
-        return Err(Error::invalid(format!(
+        return Err(Error::invalid_input(format!(
             "restoring parameter ids: no id saved for {}",
             mapper.missing.join(", ")
         )));
@@ -42,7 +43,7 @@ pub fn restore_param_ids<M: Module>(model: M, ids: &BTreeMap<String, u64>) -> Re
         .map(String::as_str)
         .collect();
     if !unknown.is_empty() {
-        return Err(Error::invalid(format!(
+        return Err(Error::invalid_input(format!(
             "restoring parameter ids: the model has no parameter {}",
             unknown.join(", ")
         )));

@@ -1,10 +1,9 @@
 //! Physical time-domain windows ⇄ normalised spectra: the STFT followed by the standardisation, and
 //! back (denormalise, then iSTFT), as the paper's data path and loss need them.
 
-use burn::prelude::*;
-use pdnav_core::Result;
-
 use super::{Standardization, Stft};
+use crate::Result;
+use burn::prelude::*;
 
 /// The STFT and the standardisation constants, applied in the authors' order.
 #[derive(Module, Debug)]

@@ -5,11 +5,10 @@
 //! the noisy target (6 channels) followed by the IMU spectrum (6 channels), 24 channels once folded;
 //! its output is the clean target x0, 12 channels, unfolded back to `(B, 6, 16, 8, 2)`.
 
-use burn::prelude::*;
-use pdnav_core::Result;
-
 use super::shape;
 use super::stft::{StftConfig, COMPLEX_PARTS};
+use crate::{Error, Result};
+use burn::prelude::*;
 
 /// Side of the square the frequency bins are folded into.
 pub const FREQ_GRID: usize = 4;
@@ -49,9 +48,11 @@ pub fn unfold_spectrum(y: Tensor<5>) -> Result<Tensor<5>> {
         [None, None, None, Some(FREQ_GRID), Some(FREQ_GRID)],
     )?;
     if c2 % COMPLEX_PARTS != 0 {
-        return Err(pdnav_core::Error::invalid(format!(
-            "UNet volume to unfold: {c2} channels cannot be split into real and imaginary parts"
-        )));
+        return Err(Error::ShapeMismatch {
+            tensor: "UNet volume to unfold (channel pairs of real and imaginary parts)".into(),
+            expected: format!("(_, an even number of channels, _, {FREQ_GRID}, {FREQ_GRID})"),
+            actual: y.dims().to_vec(),
+        });
     }
     let c = c2 / COMPLEX_PARTS;
     Ok(y.reshape([b, c, COMPLEX_PARTS, t, FREQ_GRID, FREQ_GRID])
@@ -64,9 +65,10 @@ pub fn to_unet_input(noisy_target: Tensor<5>, imu: Tensor<5>) -> Result<Tensor<5
     check_paper_spectrum("noisy target spectrum", &noisy_target)?;
     check_paper_spectrum("IMU spectrum", &imu)?;
     shape::check_same(
-        "noisy target vs IMU spectrum",
-        noisy_target.dims(),
+        "IMU spectrum",
         imu.dims(),
+        "noisy target spectrum",
+        noisy_target.dims(),
     )?;
     fold_spectrum(Tensor::cat(vec![noisy_target, imu], 1))
 }

@@ -1,11 +1,11 @@
-//! Shape checks that turn a wrong tensor shape into a clear [`pdnav_core::Error`] instead of a panic deep
-//! inside burn.
+//! Shape checks that turn a wrong tensor shape into an [`Error::ShapeMismatch`] naming the tensor,
+//! instead of a panic deep inside burn.
 
-use pdnav_core::{Error, Result};
+use crate::{Error, Result};
 
 /// Checks `dims` against `expected`, where `None` accepts any size (the batch, typically).
 pub(crate) fn check<const D: usize>(
-    what: &str,
+    tensor: &str,
     dims: [usize; D],
     expected: [Option<usize>; D],
 ) -> Result<()> {
@@ -20,19 +20,28 @@ pub(crate) fn check<const D: usize>(
         .iter()
         .map(|e| e.map_or_else(|| "_".to_string(), |e| e.to_string()))
         .collect();
-    Err(Error::invalid(format!(
-        "{what}: expected shape ({}), got {dims:?}",
-        want.join(", ")
-    )))
+    Err(Error::ShapeMismatch {
+        tensor: tensor.to_string(),
+        expected: format!("({})", want.join(", ")),
+        actual: dims.to_vec(),
+    })
 }
 
-/// Checks that two tensors that are compared element by element have the same shape.
-pub(crate) fn check_same<const D: usize>(what: &str, a: [usize; D], b: [usize; D]) -> Result<()> {
-    if a == b {
+/// Checks that `tensor` has the shape of `other`, the tensor it is compared with element by
+/// element.
+pub(crate) fn check_same<const D: usize>(
+    tensor: &str,
+    dims: [usize; D],
+    other: &str,
+    other_dims: [usize; D],
+) -> Result<()> {
+    if dims == other_dims {
         Ok(())
     } else {
-        Err(Error::invalid(format!(
-            "{what}: shapes differ, {a:?} vs {b:?}"
-        )))
+        Err(Error::ShapeMismatch {
+            tensor: tensor.to_string(),
+            expected: format!("{other_dims:?} (that of the {other})"),
+            actual: dims.to_vec(),
+        })
     }
 }

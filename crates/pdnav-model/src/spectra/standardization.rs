@@ -7,14 +7,13 @@
 //! the same methods scale time-domain windows `(B, 6, samples)` and spectra `(B, 6, bins, frames, 2)`.
 
 use burn::prelude::*;
-use pdnav_core::Result;
-use serde::{Deserialize, Serialize};
-
 use pdnav_data::windows::{
     AXES, PAPER_ACC_STD, PAPER_ANG_VEL_STD, PAPER_GYRO_STD, PAPER_STD_SCALING, PAPER_VEL_STD,
 };
+use serde::{Deserialize, Serialize};
 
 use super::shape;
+use crate::{Error, Result};
 
 /// Per-quantity divisors: `normalised = physical / constant`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -83,7 +82,7 @@ fn scale_channels<const D: usize>(
 ) -> Result<Tensor<D>> {
     let dims = x.dims();
     if D < 2 {
-        return Err(pdnav_core::Error::invalid(format!(
+        return Err(Error::invalid_input(format!(
             "{what}: a tensor of rank {D} has no channel axis"
         )));
     }

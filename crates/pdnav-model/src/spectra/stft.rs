@@ -11,9 +11,9 @@ use std::f64::consts::PI;
 
 use burn::prelude::*;
 use pdnav_core::signal::{HOP_LENGTH, N_FFT, WINDOW_SAMPLES};
-use pdnav_core::{Error, Result};
 
 use super::shape;
+use crate::{Error, Result};
 
 /// Size of the last spectrum axis: `[real, imaginary]`.
 pub const COMPLEX_PARTS: usize = 2;
@@ -60,7 +60,7 @@ impl StftConfig {
     }
 
     /// Periodic Hann window, `0.5 - 0.5 cos(2π n / n_fft)`, as `torch.hann_window` builds it.
-    fn window(&self) -> Vec<f64> {
+    fn hann_window(&self) -> Vec<f64> {
         (0..self.n_fft)
             .map(|n| 0.5 - 0.5 * (2.0 * PI * n as f64 / self.n_fft as f64).cos())
             .collect()
@@ -68,13 +68,13 @@ impl StftConfig {
 
     fn validate(&self) -> Result<()> {
         if self.n_fft < 2 || self.hop == 0 || self.hop > self.n_fft {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "STFT: need n_fft >= 2 and 1 <= hop <= n_fft, got n_fft {} and hop {}",
                 self.n_fft, self.hop
             )));
         }
         if self.samples + 2 * self.pad() < self.n_fft {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "STFT: {} samples are too short for n_fft {}",
                 self.samples, self.n_fft
             )));
@@ -168,7 +168,7 @@ impl Stft {
 fn bases(config: &StftConfig) -> Result<(Vec<f64>, Vec<f64>)> {
     let (n_fft, hop, pad, samples) = (config.n_fft, config.hop, config.pad(), config.samples);
     let (bins, frames) = (config.bins(), config.frames());
-    let window = config.window();
+    let window = config.hann_window();
     let width = bins * frames * COMPLEX_PARTS;
     let flat =
         |bin: usize, frame: usize, part: usize| (bin * frames + frame) * COMPLEX_PARTS + part;
@@ -199,7 +199,7 @@ fn bases(config: &StftConfig) -> Result<(Vec<f64>, Vec<f64>)> {
     for j in 0..samples {
         let envelope: f64 = covering(j).map(|(_, m)| window[m] * window[m]).sum();
         if envelope < MIN_ENVELOPE {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "iSTFT: window envelope vanishes at sample {j} (n_fft {n_fft}, hop {hop}); \
                  the transform is not invertible"
             )));

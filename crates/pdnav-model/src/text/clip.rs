@@ -9,11 +9,11 @@ use burn::module::Param;
 use burn::nn::{Embedding, EmbeddingConfig, LayerNorm, LayerNormConfig, Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::{gelu, sigmoid, softmax};
-use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::tokenizer::{CONTEXT_LENGTH, VOCAB_SIZE};
 use crate::safetensors_file::{SafetensorsBytes, SafetensorsFile};
+use crate::{Error, Result};
 
 /// Prefix of the text tower in `CLIPModel` checkpoints such as `openai/clip-vit-base-patch32`.
 pub const CLIP_TEXT_PREFIX: &str = "text_model.";
@@ -88,18 +88,18 @@ impl ClipTextConfig {
             ("max_position_embeddings", self.max_position_embeddings),
         ];
         if let Some((name, _)) = sizes.iter().find(|(_, v)| *v == 0) {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "CLIP text config: {name} must be > 0"
             )));
         }
         if !self.hidden_size.is_multiple_of(self.num_attention_heads) {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "CLIP text config: hidden_size {} is not divisible by num_attention_heads {}",
                 self.hidden_size, self.num_attention_heads
             )));
         }
         if !self.layer_norm_eps.is_finite() || self.layer_norm_eps <= 0.0 {
-            return Err(Error::invalid(
+            return Err(Error::invalid_config(
                 "CLIP text config: layer_norm_eps must be > 0",
             ));
         }
@@ -156,11 +156,10 @@ impl ClipTextConfig {
         } else if weights.contains(token_name) {
             ""
         } else {
-            return Err(Error::File {
+            return Err(Error::MissingTensor {
                 path: path.to_path_buf(),
-                msg: format!(
-                    "tensor `{CLIP_TEXT_PREFIX}{token_name}` is missing (not a CLIP text checkpoint)"
-                ),
+                tensors: vec![format!("{CLIP_TEXT_PREFIX}{token_name}")],
+                context: "not a CLIP text checkpoint".into(),
             });
         };
         let extra = format!(
@@ -168,13 +167,13 @@ impl ClipTextConfig {
             self.num_hidden_layers
         );
         if weights.contains(&extra) {
-            return Err(Error::File {
-                path: path.to_path_buf(),
-                msg: format!(
+            return Err(Error::bad_file(
+                path,
+                format!(
                     "tensor `{extra}` exists: the file has more than the config's {} layers",
                     self.num_hidden_layers
                 ),
-            });
+            ));
         }
         let loader = Loader {
             weights: &weights,

@@ -2,7 +2,8 @@
 //! (B, 78, 512) (the authors' `encoder_hidden_states`).
 
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
+
+use crate::{Error, Result};
 
 /// Concatenates the latent (B, D) as the first token before the text context (B, L, D) or (1, L, D);
 /// a batch-1 text context (such as the "unknown" condition) is shared by every row.
@@ -10,7 +11,7 @@ pub fn conditioning_context(latent: Tensor<2>, text: Tensor<3>) -> Result<Tensor
     let [b, d] = latent.dims();
     let [tb, l, td] = text.dims();
     if td != d {
-        return Err(Error::invalid(format!(
+        return Err(Error::invalid_input(format!(
             "conditioning context: latent width {d} differs from text width {td}"
         )));
     }
@@ -18,7 +19,7 @@ pub fn conditioning_context(latent: Tensor<2>, text: Tensor<3>) -> Result<Tensor
         _ if tb == b => text,
         1 => text.expand([b, l, d]),
         _ => {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_input(format!(
                 "conditioning context: latent batch {b} differs from text batch {tb}"
             )))
         }

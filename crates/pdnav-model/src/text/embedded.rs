@@ -4,10 +4,10 @@
 
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::clip::{ClipTextConfig, ClipTextTransformer};
+use crate::{Error, Result};
 
 /// Width of the text context the UNet cross-attends to (CLIP ViT-B/32's width).
 pub const CONTEXT_DIM: usize = 512;
@@ -40,7 +40,7 @@ impl Default for EmbeddedTextConfig {
 impl EmbeddedTextConfig {
     pub fn init(&self, device: &Device) -> Result<EmbeddedTextEncoder> {
         if self.context_dim == 0 {
-            return Err(Error::invalid(
+            return Err(Error::invalid_config(
                 "embedded text encoder: context_dim must be > 0",
             ));
         }

@@ -4,12 +4,12 @@
 use std::path::PathBuf;
 
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 use super::clip::{ClipTextConfig, ClipTextTransformer};
 use super::embedded::{EmbeddedTextConfig, EmbeddedTextEncoder, CONTEXT_DIM};
 use super::tokenizer::{TokenizedPrompts, CONTEXT_LENGTH};
+use crate::{Error, Result};
 
 /// Which text encoder to build.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,7 +53,7 @@ impl TextEncoderConfig {
         match self {
             Self::Clip { weights, config } => {
                 if config.max_position_embeddings < CONTEXT_LENGTH {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::invalid_config(format!(
                         "CLIP text config: max_position_embeddings {} < the tokenizer's {CONTEXT_LENGTH} tokens",
                         config.max_position_embeddings
                     )));
@@ -63,7 +63,9 @@ impl TextEncoderConfig {
             Self::Embedded(config) => Ok(TextEncoder::Embedded(config.init(device)?)),
             Self::None { context_dim } => {
                 if *context_dim == 0 {
-                    return Err(Error::invalid("no-text encoder: context_dim must be > 0"));
+                    return Err(Error::invalid_config(
+                        "no-text encoder: context_dim must be > 0",
+                    ));
                 }
                 Ok(TextEncoder::None(NoText {
                     context_dim: *context_dim,

@@ -77,7 +77,7 @@ impl Default for ClipTokenizer {
 }
 
 impl ClipTokenizer {
-    /// Builds the merge table (a few tens of milliseconds): create once and reuse.
+    /// Builds the BPE merge table (48,894 merges): create once and reuse.
     pub fn new() -> Self {
         Self {
             inner: Tokenizer::new(),

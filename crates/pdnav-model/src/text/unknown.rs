@@ -1,12 +1,12 @@
 //! The "unknown" condition used at test time when a recording's profile is not known.
 
 use burn::prelude::*;
-use pdnav_core::{Error, Result};
+use pdnav_data::prompt::{Profile, PromptTemplate};
 use serde::{Deserialize, Serialize};
 
 use super::encoder::TextEncoder;
 use super::tokenizer::{ClipTokenizer, CONTEXT_LENGTH};
-use pdnav_data::prompt::{Profile, PromptTemplate};
+use crate::{Error, Result};
 
 /// Prompts encoded per forward pass when averaging (bounds memory with CLIP ViT-B/32).
 const AVERAGE_CHUNK: usize = 32;
@@ -38,7 +38,7 @@ impl UnknownCondition {
             }
             Self::AverageEmbedding => {
                 if training_prompts.is_empty() {
-                    return Err(Error::invalid(
+                    return Err(Error::invalid_input(
                         "the average \"unknown\" embedding needs at least one training prompt",
                     ));
                 }

@@ -1,9 +1,9 @@
 //! The UNet's hyper-parameters, named as diffusers' `UNet3DConditionModel` names them.
 
 use burn::prelude::*;
-use pdnav_core::Error;
 
 use super::model::Unet3d;
+use crate::Error;
 
 /// Heads of the input temporal transformer (`transformer_in`), fixed in diffusers whatever the
 /// configuration; its head width is [`Unet3dConfig::attention_head_dim`].
@@ -97,8 +97,8 @@ impl Unet3dConfig {
     }
 
     /// Checks that every layer this configuration implies can be built.
-    pub fn validate(&self) -> pdnav_core::Result<()> {
-        let fail = |msg: String| Err(Error::invalid(format!("Unet3dConfig: {msg}")));
+    pub fn validate(&self) -> crate::Result<()> {
+        let fail = |msg: String| Err(Error::invalid_config(format!("Unet3dConfig: {msg}")));
         if self.block_out_channels.is_empty() {
             return fail("block_out_channels is empty".into());
         }
@@ -142,7 +142,7 @@ impl Unet3dConfig {
 
     /// Builds the network with freshly initialised weights (diffusers' initialisation: torch
     /// default uniform fan-in bounds, zeros on the last temporal convolution).
-    pub fn init(&self, device: &Device) -> pdnav_core::Result<Unet3d> {
+    pub fn init(&self, device: &Device) -> crate::Result<Unet3d> {
         self.validate()?;
         Ok(Unet3d::new(self, device))
     }

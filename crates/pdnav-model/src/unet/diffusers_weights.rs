@@ -14,7 +14,6 @@ use burn::module::Param;
 use burn::nn::conv::Conv2d;
 use burn::nn::{GroupNorm, LayerNorm, Linear};
 use burn::prelude::*;
-use pdnav_core::Result;
 
 use super::attention::{Attention, BasicTransformerBlock, GegluFeedForward};
 use super::blocks::{CrossAttnLayer3d, MidBlock3dCrossAttn};
@@ -25,6 +24,7 @@ use super::temporal_conv::{TemporalConvLayer, TemporalConvStage};
 use super::transformer_2d::Transformer2d;
 use super::transformer_temporal::TransformerTemporal;
 use crate::safetensors_file::{SafetensorsBytes, SafetensorsFile};
+use crate::Result;
 
 impl Unet3d {
     /// Builds a network of `config` with the weights of the diffusers checkpoint at `path`.

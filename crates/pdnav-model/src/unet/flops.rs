@@ -6,11 +6,9 @@
 //! counts the network as diffusers executes it, i.e. with the cross-attention keys and values
 //! projected once per *frame*. [`Unet3d`](super::Unet3d) projects them once per sample (the
 //! frames share the tokens), which does the same arithmetic with fewer operations, so the count
-//! is the paper-comparable figure and an upper bound on what burn runs.
-//!
-//! Reference: the paper configuration at batch 1 counts 5,827,592,192 FLOPs under torch 2.15 /
-//! diffusers 0.43; with the VAE encoder (2·6·16·8·2·1024 + 2·2·1024·512 = 5,242,880) that is the
-//! 5.83 GFLOPs per window measured on the authors' code, against the 23.37 G in the paper.
+//! is the paper-comparable figure and an upper bound on what burn runs. The tests check it
+//! against torch's counter on diffusers' model for several configurations and geometries
+//! (tests/fixtures/unet/reference_counts.json).
 
 use super::config::{Unet3dConfig, FEED_FORWARD_MULT, TRANSFORMER_IN_HEADS};
 

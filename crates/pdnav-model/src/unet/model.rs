@@ -6,7 +6,6 @@ use burn::nn::conv::Conv2d;
 use burn::nn::{GroupNorm, GroupNormConfig};
 use burn::prelude::*;
 use burn::tensor::activation::silu;
-use pdnav_core::{Error, Result};
 
 use super::blocks::{Conditioning, CrossAttnDownBlock3d, CrossAttnUpBlock3d, MidBlock3dCrossAttn};
 use super::config::{Unet3dConfig, TRANSFORMER_IN_HEADS};
@@ -14,6 +13,7 @@ use super::embeddings::{timestep_embedding, TimestepEmbedding};
 use super::layout::{frames_to_volume, repeat_per_frame, volume_to_frames};
 use super::resnet::conv3x3;
 use super::transformer_temporal::TransformerTemporal;
+use crate::{Error, Result};
 
 /// The network. Build it with [`Unet3dConfig::init`] or read a diffusers checkpoint with
 /// [`Unet3d::load_diffusers`].
@@ -126,7 +126,7 @@ impl Unet3d {
         let [b, c, f, h, w] = sample.dims();
         let [nt] = timesteps.dims();
         let [bc, s, d] = context.dims();
-        let fail = |msg: String| Err(Error::invalid(format!("Unet3d: {msg}")));
+        let fail = |msg: String| Err(Error::invalid_input(format!("Unet3d: {msg}")));
         if b == 0 || f == 0 || h == 0 || w == 0 {
             return fail(format!("sample has an empty axis: {:?}", sample.dims()));
         }

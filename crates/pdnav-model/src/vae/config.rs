@@ -5,9 +5,10 @@ use serde::{Deserialize, Serialize};
 
 use super::{Vae, VaeDecoder, VaeEncoder};
 use crate::spectra::{StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS};
+use crate::{Error, Result};
 
 /// The paper's latent size, `z ∈ R^{512×1}`.
-const PAPER_LATENT: usize = 512;
+pub(super) const PAPER_LATENT: usize = 512;
 /// Channels of the authors' full-extent convolution.
 const PAPER_HIDDEN: usize = 1024;
 /// GroupNorm groups (the authors' `GroupNorm(32, 1024)`).
@@ -60,30 +61,30 @@ impl VaeConfig {
         [self.channels, f, t, p]
     }
 
-    pub fn init_encoder(&self, device: &Device) -> pdnav_core::Result<VaeEncoder> {
+    pub fn init_encoder(&self, device: &Device) -> Result<VaeEncoder> {
         VaeEncoder::new(*self, device)
     }
 
-    pub fn init_decoder(&self, device: &Device) -> pdnav_core::Result<VaeDecoder> {
+    pub fn init_decoder(&self, device: &Device) -> Result<VaeDecoder> {
         VaeDecoder::new(*self, device)
     }
 
-    pub fn init(&self, device: &Device) -> pdnav_core::Result<Vae> {
+    pub fn init(&self, device: &Device) -> Result<Vae> {
         Ok(Vae {
             encoder: self.init_encoder(device)?,
             decoder: self.init_decoder(device)?,
         })
     }
 
-    pub(crate) fn validate(&self) -> pdnav_core::Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let sizes = [self.channels, self.hidden, self.latent, self.groups];
         if sizes.contains(&0) || self.extent.contains(&0) {
-            return Err(pdnav_core::Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "VAE config: sizes must be positive, got {self:?}"
             )));
         }
         if !self.hidden.is_multiple_of(self.groups) {
-            return Err(pdnav_core::Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "VAE config: {} GroupNorm groups do not divide {} channels",
                 self.groups, self.hidden
             )));

@@ -5,10 +5,10 @@ use burn::nn::conv::{ConvTranspose3d, ConvTranspose3dConfig};
 use burn::nn::{GroupNorm, GroupNormConfig, Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::silu;
-use pdnav_core::Result;
 
 use super::VaeConfig;
 use crate::spectra::shape;
+use crate::Result;
 
 #[derive(Module, Debug)]
 pub struct VaeDecoder {

@@ -5,13 +5,16 @@ use burn::nn::{GroupNorm, GroupNormConfig, Linear, LinearConfig};
 use burn::prelude::*;
 use burn::tensor::activation::silu;
 use burn::tensor::Distribution;
-use pdnav_core::Result;
+use serde::{Deserialize, Serialize};
 
 use super::VaeConfig;
 use crate::spectra::shape;
+use crate::Result;
 
-/// How [`VaeEncoder::encode`] turns `(μ, log σ²)` into a latent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How [`VaeEncoder::encode`] turns `(μ, log σ²)` into a latent; `"mean"` or `"sample"` in a
+/// model's `config.json`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum LatentMode {
     /// `z = μ`: deterministic, what a user expects at inference.
     #[default]

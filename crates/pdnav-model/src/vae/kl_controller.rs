@@ -6,8 +6,9 @@
 //! `β ← clamp(β · exp(clamp(kp·e + ki·I, ±max_log_step)), beta_min, beta_max)`, so β rises while the
 //! KL is above the target and falls while it is below.
 
-use pdnav_core::{Error, Result};
 use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
 
 /// The authors' target: KL per latent dimension (their batch-mean KL / 512).
 const AUTHORS_TARGET_KL: f64 = 0.1;
@@ -69,7 +70,7 @@ impl KlController {
             || ![c.target_kl, c.kp, c.ki].iter().all(|v| v.is_finite())
             || c.beta_min > c.beta_max
         {
-            return Err(Error::invalid(format!(
+            return Err(Error::invalid_config(format!(
                 "KL controller: need finite gains and 0 < beta_min <= beta_max, positive beta_init \
                  and max_log_step, got {config:?}"
             )));
@@ -99,7 +100,9 @@ impl KlController {
     /// leaves the state unchanged (it would poison the integral for the rest of training).
     pub fn update(&mut self, kl: f64) -> Result<f64> {
         if !kl.is_finite() {
-            return Err(Error::invalid(format!("KL controller: non-finite KL {kl}")));
+            return Err(Error::invalid_input(format!(
+                "KL controller: non-finite KL {kl}"
+            )));
         }
         let c = &self.config;
         let error = kl - c.target_kl;

@@ -12,13 +12,14 @@
 
 use burn::module::Param;
 use burn::prelude::*;
-use pdnav_core::Result;
 use pdnav_data::windows::AXES;
 use serde::{Deserialize, Serialize};
 
+use super::config::PAPER_LATENT;
 use super::KlController;
 use crate::loss::terms::{huber, mse};
 use crate::spectra::shape;
+use crate::{Error, Result};
 
 /// Accelerometer resolution of the time-domain MSE, m/s².
 const AUTHORS_ACC_UNIT: f64 = 1e-4;
@@ -27,8 +28,6 @@ const AUTHORS_GYRO_UNIT: f64 = 0.01 / 180.0 * std::f64::consts::PI;
 /// Spectrum Huber arguments are divided by this (×1e3).
 const AUTHORS_SPECTRUM_SCALE: f64 = 1e-3;
 const AUTHORS_SPECTRUM_DELTA: f64 = 1e-3;
-/// The paper's latent size: the KL is reported per latent dimension.
-const PAPER_LATENT: usize = 512;
 /// Kendall-weighted reconstruction terms.
 const RECONSTRUCTION_TERMS: usize = 4;
 
@@ -47,7 +46,8 @@ pub struct VaeLossConfig {
 }
 
 impl VaeLossConfig {
-    /// The authors' values, for the paper's 512-d latent.
+    /// The authors' values, for the paper's 512-d latent (the KL is reported per latent
+    /// dimension).
     pub fn authors() -> Self {
         Self {
             acc_time_unit: AUTHORS_ACC_UNIT,
@@ -135,13 +135,15 @@ impl VaeLoss {
             logvar,
         } = input;
         shape::check_same(
-            "VAE loss: reconstructed vs input spectrum",
+            "VAE loss: reconstructed spectrum",
             recon_spec.dims(),
+            "input spectrum",
             spec.dims(),
         )?;
         shape::check_same(
-            "VAE loss: reconstructed vs input window",
+            "VAE loss: reconstructed window",
             recon_time.dims(),
+            "input window",
             time.dims(),
         )?;
         shape::check(
@@ -185,9 +187,13 @@ impl VaeLoss {
         let kl = kl_divergence(mu, logvar, c.latent)?;
         let beta = match step {
             ControllerStep::Update => {
-                let value = kl.clone().try_into_scalar::<f32>().map_err(|e| {
-                    pdnav_core::Error::invalid(format!("VAE loss: cannot read the KL: {e:?}"))
-                })?;
+                let value = kl
+                    .clone()
+                    .try_into_scalar::<f32>()
+                    .map_err(|e| Error::ReadBack {
+                        what: "VAE loss: the KL".into(),
+                        cause: format!("{e:?}"),
+                    })?;
                 controller.update(f64::from(value))?
             }
             ControllerStep::Hold => controller.beta(),
@@ -220,9 +226,9 @@ impl VaeLoss {
 /// `KL(N(μ, σ²) ‖ N(0, I))` summed over the latent, averaged over the batch, divided by `latent`
 /// (the authors' per-dimension normalisation): `mean_b(−½ Σ_j (1 + log σ² − μ² − σ²)) / latent`.
 pub fn kl_divergence(mu: Tensor<2>, logvar: Tensor<2>, latent: usize) -> Result<Tensor<1>> {
-    shape::check_same("KL divergence: mu vs logvar", mu.dims(), logvar.dims())?;
+    shape::check_same("KL divergence: logvar", logvar.dims(), "mu", mu.dims())?;
     if latent == 0 {
-        return Err(pdnav_core::Error::invalid(
+        return Err(Error::invalid_input(
             "KL divergence: latent size must be positive",
         ));
     }

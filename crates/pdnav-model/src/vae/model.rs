@@ -1,10 +1,10 @@
 //! Encoder and decoder together, as pre-training uses them.
 
 use burn::prelude::*;
-use pdnav_core::Result;
 
 use super::encoder::latent;
 use super::{LatentMode, VaeDecoder, VaeEncoder};
+use crate::Result;
 
 #[derive(Module, Debug)]
 pub struct Vae {

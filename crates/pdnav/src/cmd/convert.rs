@@ -25,7 +25,7 @@ pub struct Args {
     /// The file to write.
     pub out: PathBuf,
     /// The recording format (default: detected from the layout).
-    #[arg(long, value_parser = super::inspect::format_parser())]
+    #[arg(long, value_parser = super::parsers::named::<Format>())]
     pub format: Option<Format>,
 }
 

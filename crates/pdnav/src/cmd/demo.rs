@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
+use crate::demo::{run_demo, DemoOptions, FULL_BUDGET_MINUTES};
 use anyhow::Context;
-use pdnav_train::demo::{run_demo, DemoOptions, FULL_BUDGET_MINUTES};
 
 #[derive(clap::Args)]
 pub struct Args {

@@ -6,18 +6,21 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pdnav_core::geometry::align::Alignment;
 use pdnav_core::metrics::ProtocolName;
 use pdnav_data::rest::RestDetector;
+use pdnav_data::sources::RunSplit;
 use pdnav_data::OrientationSource;
-use pdnav_train::evaluation::{load_eval_data, run_eval, EvalModel, EvalOptions, PAPER_SWEEP};
-use pdnav_train::sources::RunSplit;
+use pdnav_eval::estimator::DEFAULT_SEED;
+use pdnav_eval::estimators::load;
+use pdnav_eval::evaluation::{load_eval_data, run_eval, Entry, EvalOptions, PAPER_SWEEP};
+use pdnav_eval::stitching::Stitching;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A model folder or training run folder; repeat to compare models (e.g. PD and its
-    /// regression ablation). The first diffusion model gets the sweep and the ablation.
+    /// A model folder or training run folder (its `config.json` names the estimator); repeat to
+    /// compare models (e.g. PD and its regression ablation). The first diffusion model gets the
+    /// sweep, the first prompt-conditioned one the ablation.
     #[arg(long, required = true)]
     pub model: Vec<PathBuf>,
     /// Labels of the models in the tables, in --model order (default: their preset names).
@@ -27,15 +30,19 @@ pub struct Args {
     #[arg(long, required = true, num_args = 1..)]
     pub data: Vec<PathBuf>,
     /// Which split of a configuration's sources.
-    #[arg(long, default_value = "test", value_parser = PossibleValuesParser::new(["train", "val", "test"]))]
-    pub split: String,
+    #[arg(long, default_value = "test", value_parser = super::parsers::named::<RunSplit>())]
+    pub split: RunSplit,
     /// Metric protocol: euclidean (evo), ronin, pd-code (the authors' code, to compare with the
     /// paper's numbers) or paper (its printed equations).
-    #[arg(long, default_value = "euclidean", value_parser = protocol_parser())]
+    #[arg(long, default_value = "euclidean", value_parser = super::parsers::named::<ProtocolName>())]
     pub protocol: ProtocolName,
     /// Alignment of the estimate before the metrics (the paper: none).
-    #[arg(long, default_value = "none", value_parser = alignment_parser())]
+    #[arg(long, default_value = "none", value_parser = super::parsers::named::<Alignment>())]
     pub align: Alignment,
+    /// How window displacements become per-sample velocities: dense (spread over the window)
+    /// or impulse (the PD authors' one-impulse-per-window staircase).
+    #[arg(long, default_value = "dense", value_parser = super::parsers::named::<Stitching>())]
+    pub stitching: Stitching,
     /// Headline DPM-Solver++ steps (default: each model's, 1).
     #[arg(long)]
     pub steps: Option<usize>,
@@ -66,9 +73,9 @@ pub struct Args {
     #[arg(long)]
     pub extra_max_sequences: Option<usize>,
     /// Orientation source for recordings given directly (default: the dataset's).
-    #[arg(long, value_parser = super::infer::orientation_parser())]
+    #[arg(long, value_parser = super::parsers::named::<OrientationSource>())]
     pub orientation: Option<OrientationSource>,
-    #[arg(long, default_value_t = pdnav_train::inference::DEFAULT_SEED)]
+    #[arg(long, default_value_t = DEFAULT_SEED)]
     pub seed: u64,
     /// Report folder.
     #[arg(long, default_value = "report")]
@@ -76,16 +83,6 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-}
-
-fn protocol_parser() -> impl TypedValueParser<Value = ProtocolName> {
-    PossibleValuesParser::new(ProtocolName::ALL.map(ProtocolName::name))
-        .try_map(|s| s.parse::<ProtocolName>())
-}
-
-fn alignment_parser() -> impl TypedValueParser<Value = Alignment> {
-    PossibleValuesParser::new(Alignment::ALL.map(Alignment::name))
-        .try_map(|s| s.parse::<Alignment>())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -96,24 +93,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.model.len()
         );
     }
-    let split = match args.split.as_str() {
-        "train" => RunSplit::Train,
-        "val" => RunSplit::Val,
-        _ => RunSplit::Test,
-    };
-    let data = load_eval_data(&args.data, split, args.orientation).context("loading test data")?;
-    let models: Vec<EvalModel> = args
+    let data =
+        load_eval_data(&args.data, args.split, args.orientation).context("loading test data")?;
+    let entries = args
         .model
         .iter()
         .enumerate()
-        .map(|(i, path)| EvalModel {
-            label: args.label.get(i).cloned().unwrap_or_default(),
-            path: path.clone(),
+        .map(|(i, path)| {
+            let estimator =
+                load(path).with_context(|| format!("loading the model {}", path.display()))?;
+            let label = args.label.get(i).map_or("", String::as_str);
+            Ok(Entry::labelled(label, estimator))
         })
-        .collect();
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let options = EvalOptions {
         protocol: args.protocol,
         alignment: args.align,
+        stitching: args.stitching,
         steps: args.steps,
         sweep: if args.no_sweep {
             Vec::new()
@@ -128,9 +124,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         computation: !args.no_computation,
         seed: args.seed,
         progress: !args.quiet,
+        cancel: Some(crate::cancel::flag()),
         ..EvalOptions::default()
     };
-    let (report, files) = run_eval(&models, &data, &options, &args.out).context("evaluating")?;
+    let (report, files) = run_eval(entries, &data, &options, &args.out).context("evaluating")?;
     for run in &report.runs {
         let p = &run.total.summary_3d.position;
         let tlr = p.tlr.as_ref().map_or("n/a".to_string(), |t| {

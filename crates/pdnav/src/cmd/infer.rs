@@ -1,14 +1,16 @@
-//! `pdnav infer --model DIR --input PATH [--steps T] [--prompt TEXT] --out OUT.tum`: a recording
-//! (any supported format, a phone CSV included) through a trained model; writes the integrated
-//! trajectory (TUM) and the dense velocity / angular velocity (`OUT.csv`).
+//! `pdnav infer --model DIR --input PATH --out OUT.tum [--dense-out OUT.csv]`: a recording (any
+//! supported format, a phone CSV included) through a trained model; writes the integrated
+//! trajectory (TUM) and the dense velocity / angular velocity (CSV).
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pdnav_data::rest::RestDetector;
 use pdnav_data::{Format, OrientationSource};
-use pdnav_train::inference::{infer_file, InferOptions, PromptChoice, DEFAULT_BATCH, DEFAULT_SEED};
+use pdnav_eval::estimator::{PredictRequest, PromptChoice, DEFAULT_BATCH, DEFAULT_SEED};
+use pdnav_eval::estimators::load;
+use pdnav_eval::inference::{infer_file, InferOptions, InferPaths};
+use pdnav_eval::stitching::Stitching;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -18,9 +20,13 @@ pub struct Args {
     /// The recording: a dataset sequence (file or folder) or a phone CSV.
     #[arg(long)]
     pub input: PathBuf,
-    /// Output trajectory (TUM); the dense prediction goes beside it as .csv.
+    /// Output trajectory (TUM).
     #[arg(long)]
     pub out: PathBuf,
+    /// Output of the dense velocity and angular velocity (CSV; default: OUT with `.dense.csv`
+    /// in place of its extension). Neither output may be the input.
+    #[arg(long)]
+    pub dense_out: Option<PathBuf>,
     /// DPM-Solver++ steps (default: the model's, 1).
     #[arg(long)]
     pub steps: Option<usize>,
@@ -29,11 +35,11 @@ pub struct Args {
     #[arg(long)]
     pub prompt: Option<String>,
     /// Input format (default: detected; a plain .csv is read as a phone log).
-    #[arg(long, value_parser = super::inspect::format_parser())]
+    #[arg(long, value_parser = super::parsers::named::<Format>())]
     pub format: Option<Format>,
     /// Orientation that rotates the IMU into the world frame: device or ground-truth (default:
     /// the one the model was trained with, else the dataset's).
-    #[arg(long, value_parser = orientation_parser())]
+    #[arg(long, value_parser = super::parsers::named::<OrientationSource>())]
     pub orientation: Option<OrientationSource>,
     /// Seed of the sampling noise.
     #[arg(long, default_value_t = DEFAULT_SEED)]
@@ -41,6 +47,9 @@ pub struct Args {
     /// Windows per forward pass.
     #[arg(long, default_value_t = DEFAULT_BATCH)]
     pub batch: usize,
+    /// How window displacements become per-sample velocities (dense or impulse).
+    #[arg(long, default_value = "dense", value_parser = super::parsers::named::<Stitching>())]
+    pub stitching: Stitching,
     /// Zero velocity and angular velocity where the IMU shows the phone at rest (1 s with the
     /// specific force's std below 0.1 m/s² and the mean angular rate below 0.05 rad/s).
     #[arg(long)]
@@ -49,35 +58,51 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let options = InferOptions {
-        steps: args.steps,
-        prompt: PromptChoice::from_arg(args.prompt.as_deref()),
-        seed: args.seed,
-        batch: args.batch,
+        request: PredictRequest {
+            steps: args.steps,
+            prompt: PromptChoice::from_arg(args.prompt.as_deref()),
+            seed: args.seed,
+            batch: args.batch,
+        },
+        stitching: args.stitching,
         zero_velocity: args.zero_velocity.then(RestDetector::default),
     };
+    let paths = InferPaths {
+        dense: args.dense_out.clone().unwrap_or_else(|| {
+            let mut name = args.out.file_stem().unwrap_or_default().to_os_string();
+            name.push(".dense.csv");
+            args.out.with_file_name(name)
+        }),
+        tum: args.out.clone(),
+        input: args.input.clone(),
+    };
+    let estimator =
+        load(&args.model).with_context(|| format!("loading the model {}", args.model.display()))?;
     let r = infer_file(
-        &args.model,
-        &args.input,
+        estimator.as_ref(),
+        &paths,
         args.format,
         args.orientation,
         &options,
-        &args.out,
     )
     .with_context(|| format!("inferring {}", args.input.display()))?;
     println!(
-        "{} samples in {} windows, {} step(s), {:.1} s ({}) with {}",
+        "{} samples in {} windows{}, {:.1} s ({}, {} orientation) with {}",
         r.samples,
         r.windows,
-        r.steps,
+        r.steps.map_or(String::new(), |t| format!(", {t} step(s)")),
         r.seconds,
         if r.started_from_ground_truth {
             "from the first ground-truth pose"
         } else {
             "from the origin"
         },
-        r.model_dir.display()
+        r.orientation.name(),
+        r.estimator
     );
-    println!("prompt: {}", r.prompt);
+    if let Some(prompt) = &r.prompt {
+        println!("prompt: {prompt}");
+    }
     if let Some(score) = &r.score {
         let tlr = score
             .position_tlr
@@ -89,11 +114,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     println!("trajectory: {}", r.tum.display());
-    println!("dense velocity / angular velocity: {}", r.csv.display());
+    println!("dense velocity / angular velocity: {}", r.dense.display());
     Ok(())
-}
-
-pub fn orientation_parser() -> impl TypedValueParser<Value = OrientationSource> {
-    PossibleValuesParser::new(OrientationSource::ALL.map(OrientationSource::name))
-        .try_map(|s| s.parse::<OrientationSource>())
 }

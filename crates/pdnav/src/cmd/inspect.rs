@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pdnav_data::{Format, LoadOptions, OrientationSource, RecordingSummary};
 
 #[derive(clap::Args)]
@@ -12,24 +11,15 @@ pub struct Args {
     /// A sequence folder, or an OxIOD `imuN.csv` with its `viN.csv` beside it.
     pub path: PathBuf,
     /// The recording format (default: detected from the layout).
-    #[arg(long, value_parser = format_parser())]
+    #[arg(long, value_parser = super::parsers::named::<Format>())]
     pub format: Option<Format>,
     /// Orientation that rotates the IMU into the world frame (default: the dataset's, as in the
     /// authors' code).
-    #[arg(long, value_parser = orientation_parser())]
+    #[arg(long, value_parser = super::parsers::named::<OrientationSource>())]
     pub orientation: Option<OrientationSource>,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
-}
-
-pub fn format_parser() -> impl TypedValueParser<Value = Format> {
-    PossibleValuesParser::new(Format::ALL.map(Format::name)).try_map(|s| s.parse::<Format>())
-}
-
-fn orientation_parser() -> impl TypedValueParser<Value = OrientationSource> {
-    PossibleValuesParser::new(OrientationSource::ALL.map(OrientationSource::name))
-        .try_map(|s| s.parse::<OrientationSource>())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

@@ -6,7 +6,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use clap::builder::{PossibleValuesParser, TypedValueParser};
 use pdnav_core::geometry::align::Alignment;
 use pdnav_core::io::csv_export::{write_metrics_csv, MetricsRow};
 use pdnav_core::io::tum::read_tum;
@@ -24,11 +23,11 @@ pub struct Args {
     /// Estimated trajectory, TUM format.
     pub est: PathBuf,
     /// Alignment of the estimate to the ground truth, applied in 3D before any projection.
-    #[arg(long, default_value = "none", value_parser = alignment_parser())]
+    #[arg(long, default_value = "none", value_parser = super::parsers::named::<Alignment>())]
     pub align: Alignment,
     /// Metric protocol (docs/PROTOCOLS.md): evo's Euclidean RMSE, RoNIN's, the authors' code's, or
     /// the paper's equations.
-    #[arg(long, default_value = "euclidean", value_parser = protocol_parser())]
+    #[arg(long, default_value = "euclidean", value_parser = super::parsers::named::<ProtocolName>())]
     pub protocol: ProtocolName,
     /// Evaluated dimensions: 2 = the xy plane (orientations reduced to yaw), 3 = full 3D.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
@@ -51,16 +50,6 @@ pub struct Args {
     /// Also write the metrics as a one-row CSV file.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-}
-
-fn alignment_parser() -> impl TypedValueParser<Value = Alignment> {
-    PossibleValuesParser::new(Alignment::ALL.map(Alignment::name))
-        .try_map(|s| s.parse::<Alignment>())
-}
-
-fn protocol_parser() -> impl TypedValueParser<Value = ProtocolName> {
-    PossibleValuesParser::new(ProtocolName::ALL.map(ProtocolName::name))
-        .try_map(|s| s.parse::<ProtocolName>())
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

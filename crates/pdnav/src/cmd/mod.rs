@@ -8,5 +8,6 @@ pub mod infer;
 pub mod inspect;
 pub mod metrics;
 pub mod model;
+pub mod parsers;
 pub mod simulate;
 pub mod train;

@@ -1,7 +1,8 @@
 //! `pdnav train vae|pd --config FILE.toml [--run DIR] [--resume]`: the VAE pre-training and PD
 //! training of a run configuration (see `pdnav_train::config`). The run folder holds the
-//! checkpoints (`checkpoints/last`, `checkpoints/best`), `metrics.jsonl` and the configuration;
-//! Ctrl-C saves a checkpoint and `--resume` continues from it.
+//! checkpoints (`checkpoints/last`, `checkpoints/best`), `metrics.jsonl` and the configuration
+//! (`run.toml`, `run.json`); Ctrl-C saves a checkpoint and ends with status 130 (so that
+//! `train vae && train pd` does not go on), and `--resume` continues from it.
 
 use std::path::{Path, PathBuf};
 
@@ -39,7 +40,7 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Stop after this many steps as Ctrl-C does, saving a checkpoint (for tests).
+    /// Stop after this many steps, saving a checkpoint (for tests).
     #[arg(long, hide = true)]
     pub stop_after: Option<usize>,
 }
@@ -58,6 +59,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         resume: run_args.resume,
         progress: !run_args.quiet,
         stop_after: run_args.stop_after,
+        cancel: Some(crate::cancel::flag()),
     };
     let report = if vae {
         train_vae(&config, &run_dir, &options)
@@ -66,10 +68,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     .with_context(|| format!("training into {}", run_dir.display()))?;
     print_report(&report, vae);
-    if report.outcome.interrupted && pdnav_train::interrupt::requested() {
-        // Ctrl-C saved the run; a non-zero status keeps `train vae && train pd` from going on.
-        std::process::exit(130);
-    }
     Ok(())
 }
 
@@ -85,7 +83,7 @@ fn print_report(r: &TrainReport, vae: bool) {
     let o = &r.outcome;
     let what = if vae { "VAE" } else { "model" };
     let state = if o.interrupted {
-        "interrupted (continue with --resume)"
+        "stopped (continue with --resume)"
     } else if o.stopped_early {
         "stopped early"
     } else {

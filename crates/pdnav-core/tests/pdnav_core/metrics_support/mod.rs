@@ -1,0 +1,3 @@
+//! Helpers shared by the metrics tests.
+
+pub mod euroc_perturbed;

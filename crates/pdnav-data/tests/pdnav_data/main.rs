@@ -1,0 +1,21 @@
+//! pdnav-data's integration tests, in one test binary (one link instead of one per file).
+//! Fixtures stay in `tests/fixtures/` and are found through `CARGO_MANIFEST_DIR`.
+
+mod euroc_fixture;
+mod euroc_real;
+mod fixture_layout;
+mod oxiod_fixture;
+mod oxiod_real;
+mod phone_loader;
+mod prompt_text;
+mod recording_invariants;
+mod ridi_loader;
+mod ronin_loader;
+mod simulator_consistency;
+mod simulator_dataset;
+mod simulator_statistics;
+mod synthetic_walk;
+mod tlio_loader;
+mod windows_pipeline;
+mod windows_real;
+mod windows_standardization;

@@ -1,0 +1,24 @@
+//! pdnav-eval: inference and evaluation over one estimator interface.
+//!
+//! Data flows one way through these modules: an [`estimator::MotionEstimator`] (PD, its
+//! regression ablation, standing still, the ground-truth labels: [`estimators`]) predicts a
+//! recording, using the harness's [`windowing`] if it is a windowed network; [`stitching`] makes
+//! one velocity per sample of it; [`inference`] adds the zero-velocity update and writes files;
+//! [`integration`] makes the trajectory; [`scoring`] turns it into metrics; [`evaluation`]
+//! collects every estimator's runs into the report (`pdnav-report`).
+
+pub mod error;
+pub mod estimator;
+pub mod estimators;
+pub mod evaluation;
+pub mod inference;
+pub mod integration;
+pub mod scoring;
+pub mod stitching;
+pub mod windowing;
+
+pub use error::{Error, Result};
+pub use estimator::{
+    DenseMotion, EstimatorInfo, Motion, MotionEstimator, PredictRequest, Prediction, PromptChoice,
+    WindowDisplacement,
+};

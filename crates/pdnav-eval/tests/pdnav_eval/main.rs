@@ -1,0 +1,6 @@
+//! pdnav-eval's integration tests: one binary, one module per concern.
+
+mod errors;
+mod protocols;
+mod stitching;
+mod toy_estimator;

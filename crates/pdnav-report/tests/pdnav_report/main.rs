@@ -1,0 +1,7 @@
+//! pdnav-report's integration tests: one binary, one module per concern.
+
+mod aggregate;
+mod embedding;
+mod render;
+mod support;
+mod svg;

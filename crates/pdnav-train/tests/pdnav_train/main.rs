@@ -1,0 +1,4 @@
+//! pdnav-train's integration tests (the pipeline test, which owns burn's global RNG, is its own
+//! binary: tests/train_pipeline).
+
+mod errors;

@@ -1,0 +1,165 @@
+//! `pdnav model summary` and `pdnav bench` as a user runs them: the binary's JSON against the
+//! parameter counts verified on the authors' model (docs/MODEL.md, authors' code §8) and the CLIP
+//! ViT-B/32 text tower's count.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn pdnav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pdnav"))
+        .args(args)
+        .output()
+        .expect("run pdnav")
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let out = pdnav(args);
+    assert!(
+        out.status.success(),
+        "pdnav {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("one JSON object")
+}
+
+fn count(v: &Value, key: &str) -> u64 {
+    v[key].as_u64().unwrap_or_else(|| panic!("{key} in {v}"))
+}
+
+#[test]
+fn paper_summary_has_the_papers_parameter_counts() {
+    let v = json_of(&["model", "summary", "--config", "paper", "--json"]);
+    assert_eq!(count(&v, "unet_params"), 34_634_252);
+    assert_eq!(count(&v, "vae_encoder_params"), 2_625_536);
+    assert_eq!(count(&v, "text_encoder_params"), 3_300_416);
+    assert_eq!(count(&v, "loss_params"), 10);
+    assert_eq!(
+        count(&v, "total_params"),
+        34_634_252 + 2_625_536 + 3_300_416 + 10
+    );
+    assert_eq!(v["text"], "embedded");
+    // torch FlopCounter on the authors' UNet + their VAE encoder: 5.83 GFLOPs per window.
+    assert_eq!(count(&v, "unet_flops"), 5_827_592_192);
+    let total = count(&v, "total_flops") as f64 / 1e9;
+    assert!((total - 5.83).abs() < 0.005, "{total}");
+}
+
+#[test]
+fn clip_text_is_counted_without_its_weights() {
+    let v = json_of(&["model", "summary", "--text", "clip", "--json"]);
+    assert_eq!(count(&v, "text_encoder_params"), 63_165_952);
+    assert_eq!(count(&v, "unet_params"), 34_634_252);
+    assert_eq!(v["text"], "clip");
+    let none = json_of(&[
+        "model", "summary", "--config", "small", "--text", "none", "--json",
+    ]);
+    assert_eq!(count(&none, "text_encoder_params"), 0);
+}
+
+#[test]
+fn small_fits_in_twenty_megabytes() {
+    let v = json_of(&["model", "summary", "--config", "small", "--json"]);
+    assert_eq!(count(&v, "unet_params"), 3_275_660);
+    assert!(count(&v, "f32_bytes") <= 20_000_000);
+    let table = pdnav(&["model", "summary", "--config", "small"]);
+    let text = String::from_utf8(table.stdout).unwrap();
+    assert!(
+        text.contains("3,275,660") && text.contains("MB of f32"),
+        "{text}"
+    );
+}
+
+#[test]
+fn unknown_configs_and_conflicting_flags_are_errors() {
+    let out = pdnav(&["model", "summary", "--config", "huge"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown model configuration 'huge'"));
+    let out = pdnav(&[
+        "model",
+        "summary",
+        "--text",
+        "none",
+        "--clip-weights",
+        "x.safetensors",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--clip-weights"));
+}
+
+#[test]
+fn bench_reports_milliseconds_per_window_per_case() {
+    let v = json_of(&[
+        "bench", "--config", "tiny", "--batch", "1,2", "--warmup", "1", "--iters", "2", "--json",
+    ]);
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for (case, batch) in cases.iter().zip([1, 2]) {
+        assert_eq!(case["config"], "tiny");
+        assert_eq!(count(case, "batch"), batch);
+        assert_eq!(case["ms_per_window"].as_array().unwrap().len(), 2);
+        let (min, median, max) = (
+            case["min_ms_per_window"].as_f64().unwrap(),
+            case["median_ms_per_window"].as_f64().unwrap(),
+            case["max_ms_per_window"].as_f64().unwrap(),
+        );
+        assert!(0.0 < min && min <= median && median <= max, "{case}");
+    }
+}
+
+/// The repository's trained model loads with this code and runs on an OxIOD recording out of
+/// the box (the synthetic fixture laid out as OxIOD): a TUM file with one pose per sample, the
+/// dense CSV beside it, and the score against the recording's ground truth; an output that would
+/// replace the input is refused.
+#[test]
+fn repository_model_infers_an_oxiod_recording() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/oxiod-small");
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("imu1.tum");
+    let imu = crate::fixture_layout::oxiod_imu();
+    let run = pdnav(&[
+        "infer",
+        "--model",
+        model.to_str().unwrap(),
+        "--input",
+        imu.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(stdout.contains("position ATE"), "{stdout}");
+    let poses = std::fs::read_to_string(&out).unwrap();
+    // 2000 IMU rows minus the 3-sample Vicon lag the loader removes.
+    assert_eq!(poses.lines().filter(|l| !l.starts_with('#')).count(), 1997);
+    let dense = d.path().join("imu1.dense.csv");
+    assert_eq!(
+        std::fs::read_to_string(&dense).unwrap().lines().count(),
+        1998,
+        "one row per sample and the header"
+    );
+    assert!(stdout.contains(dense.to_str().unwrap()), "{stdout}");
+
+    // An output that would overwrite the input recording is refused, and the input is kept.
+    let before = std::fs::read(&imu).unwrap();
+    let run = pdnav(&[
+        "infer",
+        "--model",
+        model.to_str().unwrap(),
+        "--input",
+        imu.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--dense-out",
+        imu.to_str().unwrap(),
+    ]);
+    assert!(!run.status.success());
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("is the input recording"), "{stderr}");
+    assert_eq!(std::fs::read(&imu).unwrap(), before);
+}
