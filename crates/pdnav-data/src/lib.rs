@@ -3,9 +3,11 @@
 //!
 //! [`loaders::load`] reads a dataset sequence (format detected by [`loaders::detect()`]);
 //! [`labels`] says how the velocity and angular-velocity labels are made from ground truth, the
-//! same way for every source; [`rest`] finds the samples at rest from the IMU; [`summary`] is what
-//! `pdnav inspect` reports.
+//! same way for every source; [`rest`] finds the samples at rest from the IMU; [`attitude`] is
+//! pdnav's own attitude filter (the `device` orientation where a source records none, and the
+//! simulator's phone fusion); [`summary`] is what `pdnav inspect` reports.
 
+pub mod attitude;
 pub mod error;
 pub mod labels;
 pub mod loaders;

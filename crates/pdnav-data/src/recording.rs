@@ -194,6 +194,14 @@ pub enum RepairKind {
     LengthMismatch,
     /// Rows at one end that lost their partner when the calibrated lag re-paired the streams.
     UnpairedByLag,
+    /// Ground-truth dropouts too long for plain interpolation (TUM-VI's motion capture losing
+    /// the rig for more than 0.05 s), bridged with the IMU: orientations along the gyro, positions
+    /// along the world-frame accelerometer, meeting the ground truth at both ends.
+    GroundTruthDropout,
+    /// Not a repair but a flag: ground-truth spans faster than a pedestrian walks (a vehicle
+    /// carrying the rig, whose motion the IMU does not see, or a jump in the ground truth).
+    /// Nothing is changed; `samples` counts the flagged ones.
+    NonPedestrianSpeed,
 }
 
 /// One repair made to the input.

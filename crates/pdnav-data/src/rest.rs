@@ -36,8 +36,19 @@ impl Default for RestDetector {
 impl RestDetector {
     /// One flag per sample of `recording`: true where the window around it is at rest.
     pub fn mask(&self, recording: &Recording) -> Vec<bool> {
-        let f = &recording.specific_force_world;
-        let w = &recording.angular_rate_world;
+        self.mask_series(
+            &recording.specific_force_world,
+            &recording.angular_rate_world,
+        )
+    }
+
+    /// One flag per sample of the series (in any one frame: at rest the device frame's and the
+    /// world frame's statistics agree; their common length is used).
+    pub fn mask_series(
+        &self,
+        f: &[nalgebra::Vector3<f64>],
+        w: &[nalgebra::Vector3<f64>],
+    ) -> Vec<bool> {
         let n = f.len().min(w.len());
         // Prefix sums of f, |f|² and |ω|, so each window costs O(1).
         let mut sum_f = vec![nalgebra::Vector3::zeros(); n + 1];

@@ -37,6 +37,8 @@ pub enum SourceKind {
     Ronin,
     Tlio,
     Euroc,
+    Advio,
+    Tumvi,
     Phone,
 }
 
@@ -79,6 +81,18 @@ pub struct SourceConfig {
     /// Simulator only: the simulation's seed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// How many times each training window of this source enters an epoch: its weight in a mix
+    /// of data sets of different sizes.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub weight: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 impl SourceConfig {
@@ -93,6 +107,7 @@ impl SourceConfig {
             test: None,
             minutes: None,
             seed: None,
+            weight: 1,
         }
     }
 
@@ -108,6 +123,11 @@ impl SourceConfig {
                 "{} has no split lists: give `train = [...]` (and `val`, `test`) paths relative to root",
                 self.kind.name()
             )));
+        }
+        if self.weight == 0 {
+            return Err(Error::invalid(
+                "`weight` must be at least 1 (leave a source out instead)",
+            ));
         }
         if let Some(m) = self.minutes {
             if !(m.is_finite() && m > 0.0) {
@@ -169,6 +189,8 @@ impl SourceKind {
             SourceKind::Ronin => Format::Ronin,
             SourceKind::Tlio => Format::Tlio,
             SourceKind::Euroc => Format::Euroc,
+            SourceKind::Advio => Format::Advio,
+            SourceKind::Tumvi => Format::Tumvi,
             SourceKind::Phone => Format::Phone,
         }
     }

@@ -11,7 +11,9 @@ use burn::prelude::*;
 use pdnav_data::prompt::{
     Profile, PromptSampler, PromptTemplate, TrainingPrompts, VariantWeighting,
 };
-use pdnav_data::windows::{Tiling, Window, WindowConfig, YawAugmentation, CHANNELS, TEST_STRIDE};
+use pdnav_data::windows::{
+    SensorAugmentation, Tiling, Window, WindowConfig, YawAugmentation, CHANNELS, TEST_STRIDE,
+};
 use pdnav_data::Metadata;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
@@ -80,6 +82,7 @@ pub struct TrainingSet {
     /// Per recording, for the "unknown" average over profiles.
     metadata: Vec<Arc<Metadata>>,
     yaw_augmentation: bool,
+    sensor: SensorAugmentation,
     weighting: VariantWeighting,
 }
 
@@ -103,7 +106,8 @@ impl TrainingSet {
             let mut cut = Window::from_recording(&r.recording, i, &config)?;
             data.frame.apply(&mut cut, &r.recording);
             for w in cut {
-                let copies = if w.is_at_rest() { data.rest_repeat } else { 1 };
+                let rest = if w.is_at_rest() { data.rest_repeat } else { 1 };
+                let copies = rest * data.sources.get(r.source).map_or(1, |s| s.weight);
                 windows.extend(std::iter::repeat_n(w, copies));
             }
             prompts.push(TrainingPrompts::from_metadata(
@@ -124,6 +128,7 @@ impl TrainingSet {
             prompts,
             metadata,
             yaw_augmentation: data.yaw_augmentation,
+            sensor: data.augmentation,
             weighting: data.prompt_weighting,
         })
     }
@@ -150,7 +155,8 @@ impl TrainingSet {
     }
 
     /// The batch of optimiser step `step`: epoch `step / batches_per_epoch` visits the windows
-    /// in an order drawn from (`seed`, epoch); yaw and prompts are drawn from (`seed`, step).
+    /// in an order drawn from (`seed`, epoch); yaw, sensor errors and prompts are drawn from
+    /// (`seed`, step).
     pub fn batch(&self, seed: u64, step: usize, batch: usize) -> Result<SampleBatch> {
         let per_epoch = self.batches_per_epoch(batch);
         let (epoch, position) = (step / per_epoch, step % per_epoch);
@@ -166,13 +172,17 @@ impl TrainingSet {
             self.weighting,
             derive_seed(seed, Stream::Prompt, step as u64),
         );
+        let sensor_seed = derive_seed(seed, Stream::Sensor, step as u64);
         let augmented: Vec<(Window, String)> = chosen
             .iter()
-            .map(|&i| {
+            .enumerate()
+            .map(|(k, &i)| {
                 let mut w = self.windows[i].clone();
                 if self.yaw_augmentation {
                     yaw.apply(&mut w);
                 }
+                self.sensor
+                    .apply(&mut w, derive_seed(sensor_seed, Stream::Sensor, k as u64));
                 let prompt = sampler.draw(&self.prompts[w.sequence]).to_string();
                 (w, prompt)
             })

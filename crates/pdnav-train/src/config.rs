@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use pdnav_data::prompt::{PromptTemplate, VariantWeighting};
 use pdnav_data::sources::SourceConfig;
-use pdnav_data::windows::{WindowFrame, TRAIN_STRIDE, WINDOW_LENGTH};
+use pdnav_data::windows::{SensorAugmentation, WindowFrame, TRAIN_STRIDE, WINDOW_LENGTH};
 use serde::{Deserialize, Serialize};
 
 use crate::grad_clip::ClipScope;
@@ -147,6 +147,14 @@ pub struct DataConfig {
     /// Validation windows scored by the validation metric (evenly spaced when there are more).
     #[serde(default = "default_max_val_windows")]
     pub max_val_windows: usize,
+    /// `[data.augmentation]`: a real phone's sensor errors added to the training windows' input
+    /// (`pdnav_data::windows::SensorAugmentation`; all off by default).
+    #[serde(default, skip_serializing_if = "is_off")]
+    pub augmentation: SensorAugmentation,
+}
+
+fn is_off(a: &SensorAugmentation) -> bool {
+    !a.is_active()
 }
 
 fn default_window() -> usize {
@@ -179,6 +187,7 @@ impl DataConfig {
             prompt_template: PromptTemplate::default(),
             prompt_weighting: VariantWeighting::default(),
             max_val_windows: default_max_val_windows(),
+            augmentation: SensorAugmentation::default(),
         }
     }
 
@@ -209,7 +218,9 @@ impl DataConfig {
             s.validate()
                 .map_err(|e| Error::invalid(format!("[data] sources[{i}]: {e}")))?;
         }
-        Ok(())
+        self.augmentation
+            .validate()
+            .map_err(|e| Error::invalid(e.to_string()))
     }
 }
 

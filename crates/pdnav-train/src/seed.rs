@@ -16,6 +16,8 @@ pub enum Stream {
     Init = 5,
     /// Sampling noise of validation and inference predictions.
     Sampling = 6,
+    /// Sensor-error augmentation of the training windows.
+    Sensor = 7,
 }
 
 /// A seed for (`seed`, `stream`, `index`), mixed with SplitMix64 so that neighbouring indices

@@ -13,7 +13,6 @@ STFT/iSTFT instead of torch's (it agrees with torch to < 1e-12; see tools/golden
 
 Usage: python3 tools/golden/core/signal.py [--out DIR] [--check] [--only NAME ...]
 """
-import argparse
 import json
 import math
 import sys
@@ -21,61 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[3]
-CRATE, FAMILY = "pdnav-core", "signal"
+# common.py (the helpers every script here shares) is in tools/golden/, one level up: put that
+# folder on sys.path, so that the import works from the repository root or from any other folder.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from common import Fixtures, f32, parser  # noqa: E402
+
+FIXTURES = Fixtures("pdnav-core", "signal")
 
 N_FFT, HOP, WIN, PAD = 30, 14, 30, 15
-
-
-# ---------------------------------------------------------------------------------------------
-# shared helpers (each golden script carries its own copy so that it stays self-contained)
-
-def fixture_dir():
-    """The fixture folder the tests read (found wherever tests/ has been reorganised)."""
-    found = sorted(REPO.glob(f"crates/{CRATE}/tests/**/fixtures/{FAMILY}"))
-    return found[0] if found else REPO / "crates" / CRATE / "tests" / "fixtures" / FAMILY
-
-
-def max_diff(a, b, where="$"):
-    """Largest absolute difference between two JSON values (structure must agree)."""
-    if isinstance(a, dict):
-        if not isinstance(b, dict) or set(a) != set(b):
-            raise ValueError(f"{where}: keys differ")
-        return max([max_diff(a[k], b[k], f"{where}.{k}") for k in a] or [0.0])
-    if isinstance(a, list):
-        if not isinstance(b, list) or len(a) != len(b):
-            raise ValueError(f"{where}: lengths differ")
-        return max([max_diff(x, y, f"{where}[{i}]") for i, (x, y) in enumerate(zip(a, b))] or [0.0])
-    if isinstance(a, str):
-        if a != b:  # provenance strings (versions) may differ
-            print(f"  note {where}: {a!r} (committed {b!r})")
-        return 0.0
-    if isinstance(a, bool) or a is None:
-        if a != b:
-            raise ValueError(f"{where}: {a!r} != {b!r}")
-        return 0.0
-    return abs(float(a) - float(b))
-
-
-def finish(name, text, out_dir, check):
-    target = fixture_dir() / name
-    if check:
-        committed = target.read_text()
-        if committed == text:
-            print(f"{name}: identical to the committed file")
-        else:
-            d = max_diff(json.loads(text), json.loads(committed))
-            print(f"{name}: differs from the committed file, max |difference| {d:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-    print(f"wrote {path}")
-
-
-def f32(a):
-    """Round to float32 and widen back (the Rust API takes f32)."""
-    return np.asarray(a, dtype=np.float32).astype(np.float64)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -234,9 +186,7 @@ def make_decimate():
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", help="write here instead of the fixture folder")
-    p.add_argument("--check", action="store_true", help="compare with the committed files, write nothing")
+    p = parser(__doc__, files=True)
     p.add_argument("--only", nargs="+", choices=["stft", "resample", "decimate"],
                    default=["stft", "resample", "decimate"])
     p.add_argument("--numpy-oracle", action="store_true", help="STFT/iSTFT from numpy instead of torch")
@@ -246,7 +196,7 @@ def main():
               "decimate": ("decimate_golden.json", make_decimate)}
     for key in a.only:
         name, make = makers[key]
-        finish(name, make(), a.out, a.check)
+        FIXTURES.finish(name, make(), a.out, a.check)
 
 
 if __name__ == "__main__":

@@ -16,67 +16,19 @@ two keys) and recomputes everything else from them.
 
 Usage: python3 tools/golden/data/windows.py [--out DIR] [--check] [--inputs FILE] [--numpy-oracle]
 """
-import argparse
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[3]
-CRATE, FAMILY = "pdnav-data", "windows"
+# common.py (the helpers every script here shares) is in tools/golden/, one level up: put that
+# folder on sys.path, so that the import works from the repository root or from any other folder.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from common import Fixtures, parser  # noqa: E402
+
+FIXTURES = Fixtures("pdnav-data", "windows")
 SCALING = 5.0
-
-
-# ---------------------------------------------------------------------------------------------
-# shared helpers (each golden script carries its own copy so that it stays self-contained)
-
-def fixture_dir():
-    """The fixture folder the tests read (found wherever tests/ has been reorganised)."""
-    found = sorted(REPO.glob(f"crates/{CRATE}/tests/**/fixtures/{FAMILY}"))
-    return found[0] if found else REPO / "crates" / CRATE / "tests" / "fixtures" / FAMILY
-
-
-def max_diff(a, b, where="$"):
-    """Largest absolute difference between two JSON values (structure must agree)."""
-    if isinstance(a, dict):
-        if not isinstance(b, dict) or set(a) != set(b):
-            raise ValueError(f"{where}: keys differ")
-        return max([max_diff(a[k], b[k], f"{where}.{k}") for k in a] or [0.0])
-    if isinstance(a, list):
-        if not isinstance(b, list) or len(a) != len(b):
-            raise ValueError(f"{where}: lengths differ")
-        return max([max_diff(x, y, f"{where}[{i}]") for i, (x, y) in enumerate(zip(a, b))] or [0.0])
-    if isinstance(a, str):
-        if a != b:  # provenance strings (versions) may differ
-            print(f"  note {where}: {a!r} (committed {b!r})")
-        return 0.0
-    if isinstance(a, bool) or a is None:
-        if a != b:
-            raise ValueError(f"{where}: {a!r} != {b!r}")
-        return 0.0
-    return abs(float(a) - float(b))
-
-
-def finish(name, text, out_dir, check):
-    target = fixture_dir() / name
-    if check:
-        committed = target.read_text()
-        if committed == text:
-            print(f"{name}: identical to the committed file")
-        else:
-            d = max_diff(json.loads(text), json.loads(committed))
-            print(f"{name}: differs from the committed file, max |difference| {d:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-    print(f"wrote {path}")
-
-
-def f32(a):
-    """Round to float32 and widen back (the Rust API takes f32)."""
-    return np.asarray(a, dtype=np.float32).astype(np.float64)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -129,14 +81,12 @@ def make(inputs, numpy_oracle):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", help="write here instead of the fixture folder")
-    p.add_argument("--check", action="store_true", help="compare with the committed file, write nothing")
+    p = parser(__doc__)
     p.add_argument("--inputs", help="JSON with x and y (default: the committed fixture)")
     p.add_argument("--numpy-oracle", action="store_true", help="numpy STFT instead of torch.stft")
     a = p.parse_args()
-    inputs = a.inputs or fixture_dir() / "standardization.json"
-    finish("standardization.json", make(inputs, a.numpy_oracle), a.out, a.check)
+    inputs = a.inputs or FIXTURES.dir() / "standardization.json"
+    FIXTURES.finish("standardization.json", make(inputs, a.numpy_oracle), a.out, a.check)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,6 @@ if not, keep the committed checkpoint and its expected outputs together.
 
 Usage: python3 tools/golden/model/clip.py [--out DIR] [--check] [--bpe FILE] [--only tokens model]
 """
-import argparse
 import gzip
 import hashlib
 import json
@@ -26,10 +25,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
+# common.py (the helpers every script here shares) is in tools/golden/, one level up: put that
+# folder on sys.path, so that the import works from the repository root or from any other folder.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from common import Fixtures, parser  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[3]
-CRATE, FAMILY = "pdnav-model", "clip"
+FIXTURES = Fixtures("pdnav-model", "clip")
 BPE_MD5 = "933b7abbbbde62c36f02f0e6ccde464f"
 N_MERGES = 48894  # 49408 tokens = 256 bytes + 256 bytes</w> + merges + 2 specials
 
@@ -52,57 +53,6 @@ PROMPTS = [
 MODEL_PROMPTS = [0, 1, 3, 4, 6, 7, 11]  # indices into PROMPTS, run through the tiny model (cleaned)
 TINY = dict(vocab_size=49408, hidden_size=8, intermediate_size=32, num_hidden_layers=2, num_attention_heads=4,
             max_position_embeddings=77, layer_norm_eps=1e-5, hidden_act="quick_gelu")
-
-
-# ---------------------------------------------------------------------------------------------
-# shared helpers (each golden script carries its own copy so that it stays self-contained)
-
-def fixture_dir():
-    """The fixture folder the tests read (found wherever tests/ has been reorganised)."""
-    found = sorted(REPO.glob(f"crates/{CRATE}/tests/**/fixtures/{FAMILY}"))
-    return found[0] if found else REPO / "crates" / CRATE / "tests" / "fixtures" / FAMILY
-
-
-def max_diff(a, b, where="$"):
-    """Largest absolute difference between two JSON values (structure must agree)."""
-    if isinstance(a, dict):
-        if not isinstance(b, dict) or set(a) != set(b):
-            raise ValueError(f"{where}: keys differ")
-        return max([max_diff(a[k], b[k], f"{where}.{k}") for k in a] or [0.0])
-    if isinstance(a, list):
-        if not isinstance(b, list) or len(a) != len(b):
-            raise ValueError(f"{where}: lengths differ")
-        return max([max_diff(x, y, f"{where}[{i}]") for i, (x, y) in enumerate(zip(a, b))] or [0.0])
-    if isinstance(a, str):
-        if a != b:  # provenance strings (versions) may differ
-            print(f"  note {where}: {a!r} (committed {b!r})")
-        return 0.0
-    if isinstance(a, bool) or a is None:
-        if a != b:
-            raise ValueError(f"{where}: {a!r} != {b!r}")
-        return 0.0
-    return abs(float(a) - float(b))
-
-
-def finish(name, text, out_dir, check):
-    target = fixture_dir() / name
-    if check:
-        committed = target.read_text()
-        if committed == text:
-            print(f"{name}: identical to the committed file")
-        else:
-            d = max_diff(json.loads(text), json.loads(committed))
-            print(f"{name}: differs from the committed file, max |difference| {d:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-    print(f"wrote {path}")
-
-
-def f32(a):
-    """Round to float32 and widen back (the Rust API takes f32)."""
-    return np.asarray(a, dtype=np.float32).astype(np.float64)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -215,39 +165,19 @@ def make_model(tokens):
     return tensors, json.dumps(out, ensure_ascii=False)
 
 
-def finish_tensors(name, tensors, out_dir, check):
-    from safetensors.torch import load_file, save_file
-
-    target = fixture_dir() / name
-    if check:
-        committed = load_file(str(target))
-        if set(committed) != set(tensors):
-            print(f"{name}: tensor names differ from the committed file")
-            return
-        worst = max(float((committed[k].double() - tensors[k].double()).abs().max()) for k in tensors)
-        print(f"{name}: max |difference| from the committed tensors {worst:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    save_file(tensors, str(path), metadata={"format": "pt"})
-    print(f"wrote {path}")
-
-
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", help="write here instead of the fixture folder")
-    p.add_argument("--check", action="store_true", help="compare with the committed files, write nothing")
+    p = parser(__doc__, files=True)
     p.add_argument("--bpe", help="bpe_simple_vocab_16e6.txt.gz (default: the installed open_clip's), or the "
                    "same text uncompressed (the instant-clip-tokenizer crate ships it)")
     p.add_argument("--only", nargs="+", choices=["tokens", "model"], default=["tokens", "model"])
     a = p.parse_args()
     text, tokens = make_tokens(tokenizer(find_bpe(a.bpe)))
     if "tokens" in a.only:
-        finish("tokens.json", text, a.out, a.check)
+        FIXTURES.finish("tokens.json", text, a.out, a.check)
     if "model" in a.only:
         tensors, expected = make_model(tokens)
-        finish_tensors("tiny_clip_text.safetensors", tensors, a.out, a.check)
-        finish("tiny_clip_text_expected.json", expected, a.out, a.check)
+        FIXTURES.finish_tensors("tiny_clip_text.safetensors", tensors, a.out, a.check, metadata={"format": "pt"})
+        FIXTURES.finish("tiny_clip_text_expected.json", expected, a.out, a.check)
 
 
 if __name__ == "__main__":

@@ -9,72 +9,22 @@ project. The stand-in x0 "model" of the sampling loops is ``tanh(x)·(1 − 0.5�
 
 Usage: python3 tools/golden/model/diffusion.py [--out DIR] [--check]
 """
-import argparse
 import json
 import sys
 from pathlib import Path
 
-import numpy as np
+# common.py (the helpers every script here shares) is in tools/golden/, one level up: put that
+# folder on sys.path, so that the import works from the repository root or from any other folder.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from common import Fixtures, parser  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[3]
-CRATE, FAMILY = "pdnav-model", "diffusion"
+FIXTURES = Fixtures("pdnav-model", "diffusion")
 SEED = 20240607
 SHAPE = (2, 3, 4)
 CONFIG = {"num_train_timesteps": 1000, "beta_schedule": "squaredcos_cap_v2", "solver_order": 2,
           "prediction_type": "sample", "lower_order_final": True, "rescale_betas_zero_snr": True}
 ADD_NOISE_T = [[0, 999], [10, 500], [250, 998], [1, 750]]
 SAMPLING = [(n, {}) for n in [1, 2, 3, 4, 5, 6, 10, 25, 50]] + [(5, {"solver_order": 1}), (25, {"solver_order": 1})]
-
-
-# ---------------------------------------------------------------------------------------------
-# shared helpers (each golden script carries its own copy so that it stays self-contained)
-
-def fixture_dir():
-    """The fixture folder the tests read (found wherever tests/ has been reorganised)."""
-    found = sorted(REPO.glob(f"crates/{CRATE}/tests/**/fixtures/{FAMILY}"))
-    return found[0] if found else REPO / "crates" / CRATE / "tests" / "fixtures" / FAMILY
-
-
-def max_diff(a, b, where="$"):
-    """Largest absolute difference between two JSON values (structure must agree)."""
-    if isinstance(a, dict):
-        if not isinstance(b, dict) or set(a) != set(b):
-            raise ValueError(f"{where}: keys differ")
-        return max([max_diff(a[k], b[k], f"{where}.{k}") for k in a] or [0.0])
-    if isinstance(a, list):
-        if not isinstance(b, list) or len(a) != len(b):
-            raise ValueError(f"{where}: lengths differ")
-        return max([max_diff(x, y, f"{where}[{i}]") for i, (x, y) in enumerate(zip(a, b))] or [0.0])
-    if isinstance(a, str):
-        if a != b:  # provenance strings (versions) may differ
-            print(f"  note {where}: {a!r} (committed {b!r})")
-        return 0.0
-    if isinstance(a, bool) or a is None:
-        if a != b:
-            raise ValueError(f"{where}: {a!r} != {b!r}")
-        return 0.0
-    return abs(float(a) - float(b))
-
-
-def finish(name, text, out_dir, check):
-    target = fixture_dir() / name
-    if check:
-        committed = target.read_text()
-        if committed == text:
-            print(f"{name}: identical to the committed file")
-        else:
-            d = max_diff(json.loads(text), json.loads(committed))
-            print(f"{name}: differs from the committed file, max |difference| {d:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-    print(f"wrote {path}")
-
-
-def f32(a):
-    """Round to float32 and widen back (the Rust API takes f32)."""
-    return np.asarray(a, dtype=np.float32).astype(np.float64)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -136,11 +86,9 @@ def make():
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", help="write here instead of the fixture folder")
-    p.add_argument("--check", action="store_true", help="compare with the committed file, write nothing")
+    p = parser(__doc__)
     a = p.parse_args()
-    finish("diffusers_dpmsolver.json", make(), a.out, a.check)
+    FIXTURES.finish("diffusers_dpmsolver.json", make(), a.out, a.check)
 
 
 if __name__ == "__main__":

@@ -23,15 +23,16 @@ both together. ``--only counts`` skips the two binary files.
 
 Usage: python3 tools/golden/model/unet.py [--out DIR] [--check] [--only counts weights]
 """
-import argparse
 import json
 import sys
 from pathlib import Path
 
-import numpy as np
+# common.py (the helpers every script here shares) is in tools/golden/, one level up: put that
+# folder on sys.path, so that the import works from the repository root or from any other folder.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from common import Fixtures, parser  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[3]
-CRATE, FAMILY = "pdnav-model", "unet"
+FIXTURES = Fixtures("pdnav-model", "unet")
 
 DOWN, UP = "CrossAttnDownBlock3D", "CrossAttnUpBlock3D"
 #        block_out_channels, norm_num_groups, cross_attention_dim, attention_head_dim, layers
@@ -43,57 +44,6 @@ PRESETS = {
     "micro3": ((8, 16, 24), 4, 8, 4, 2),
 }
 GEOMETRIES = {"paper": ((8, 4, 4), 78, 999), "odd": ((3, 5, 3), 7, 999)}
-
-
-# ---------------------------------------------------------------------------------------------
-# shared helpers (each golden script carries its own copy so that it stays self-contained)
-
-def fixture_dir():
-    """The fixture folder the tests read (found wherever tests/ has been reorganised)."""
-    found = sorted(REPO.glob(f"crates/{CRATE}/tests/**/fixtures/{FAMILY}"))
-    return found[0] if found else REPO / "crates" / CRATE / "tests" / "fixtures" / FAMILY
-
-
-def max_diff(a, b, where="$"):
-    """Largest absolute difference between two JSON values (structure must agree)."""
-    if isinstance(a, dict):
-        if not isinstance(b, dict) or set(a) != set(b):
-            raise ValueError(f"{where}: keys differ")
-        return max([max_diff(a[k], b[k], f"{where}.{k}") for k in a] or [0.0])
-    if isinstance(a, list):
-        if not isinstance(b, list) or len(a) != len(b):
-            raise ValueError(f"{where}: lengths differ")
-        return max([max_diff(x, y, f"{where}[{i}]") for i, (x, y) in enumerate(zip(a, b))] or [0.0])
-    if isinstance(a, str):
-        if a != b:  # provenance strings (versions) may differ
-            print(f"  note {where}: {a!r} (committed {b!r})")
-        return 0.0
-    if isinstance(a, bool) or a is None:
-        if a != b:
-            raise ValueError(f"{where}: {a!r} != {b!r}")
-        return 0.0
-    return abs(float(a) - float(b))
-
-
-def finish(name, text, out_dir, check):
-    target = fixture_dir() / name
-    if check:
-        committed = target.read_text()
-        if committed == text:
-            print(f"{name}: identical to the committed file")
-        else:
-            d = max_diff(json.loads(text), json.loads(committed))
-            print(f"{name}: differs from the committed file, max |difference| {d:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-    print(f"wrote {path}")
-
-
-def f32(a):
-    """Round to float32 and widen back (the Rust API takes f32)."""
-    return np.asarray(a, dtype=np.float32).astype(np.float64)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -197,36 +147,16 @@ def make_micro():
     return weights, io
 
 
-def finish_tensors(name, tensors, out_dir, check):
-    from safetensors.torch import load_file, save_file
-
-    target = fixture_dir() / name
-    if check:
-        committed = load_file(str(target))
-        if set(committed) != set(tensors):
-            print(f"{name}: tensor names differ from the committed file")
-            return
-        worst = max(float((committed[k].double() - tensors[k].double()).abs().max()) for k in tensors)
-        print(f"{name}: max |difference| from the committed tensors {worst:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    save_file(tensors, str(path))
-    print(f"wrote {path}")
-
-
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", help="write here instead of the fixture folder")
-    p.add_argument("--check", action="store_true", help="compare with the committed files, write nothing")
+    p = parser(__doc__, files=True)
     p.add_argument("--only", nargs="+", choices=["counts", "weights"], default=["counts", "weights"])
     a = p.parse_args()
     if "counts" in a.only:
-        finish("reference_counts.json", make_counts(), a.out, a.check)
+        FIXTURES.finish("reference_counts.json", make_counts(), a.out, a.check)
     if "weights" in a.only:
         weights, io = make_micro()
-        finish_tensors("micro_weights.safetensors", weights, a.out, a.check)
-        finish_tensors("micro_io.safetensors", io, a.out, a.check)
+        FIXTURES.finish_tensors("micro_weights.safetensors", weights, a.out, a.check)
+        FIXTURES.finish_tensors("micro_io.safetensors", io, a.out, a.check)
 
 
 if __name__ == "__main__":

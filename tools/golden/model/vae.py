@@ -18,7 +18,6 @@ that generator drew its inputs first, so this script draws and discards them.
 
 Usage: python3 tools/golden/model/vae.py [--out DIR] [--check] [--numpy-oracle]
 """
-import argparse
 import json
 import math
 import sys
@@ -26,65 +25,18 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[3]
-CRATE, FAMILY = "pdnav-model", "vae"
+# common.py (the helpers every script here shares) is in tools/golden/, one level up: put that
+# folder on sys.path, so that the import works from the repository root or from any other folder.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from common import Fixtures, f32, parser  # noqa: E402
+
+FIXTURES = Fixtures("pdnav-model", "vae")
 SEED = 7
 SPEC, TIME, LATENT = (2, 6, 16, 8, 2), (2, 6, 100), 8
 LOG_VARS = [0.2, -0.1, 0.05, -0.3]
 ACC_UNIT, GYRO_UNIT = 1e-4, 0.01 / 180.0 * math.pi
 SPEC_SCALE, SPEC_DELTA = 1e-3, 1e-3
 KP, KI, TARGET_KL, BETA0, BETA_MIN, BETA_MAX, MAX_STEP = 0.01, 1e-4, 0.1, 1.0, 1e-5, 1000.0, 2.0
-
-
-# ---------------------------------------------------------------------------------------------
-# shared helpers (each golden script carries its own copy so that it stays self-contained)
-
-def fixture_dir():
-    """The fixture folder the tests read (found wherever tests/ has been reorganised)."""
-    found = sorted(REPO.glob(f"crates/{CRATE}/tests/**/fixtures/{FAMILY}"))
-    return found[0] if found else REPO / "crates" / CRATE / "tests" / "fixtures" / FAMILY
-
-
-def max_diff(a, b, where="$"):
-    """Largest absolute difference between two JSON values (structure must agree)."""
-    if isinstance(a, dict):
-        if not isinstance(b, dict) or set(a) != set(b):
-            raise ValueError(f"{where}: keys differ")
-        return max([max_diff(a[k], b[k], f"{where}.{k}") for k in a] or [0.0])
-    if isinstance(a, list):
-        if not isinstance(b, list) or len(a) != len(b):
-            raise ValueError(f"{where}: lengths differ")
-        return max([max_diff(x, y, f"{where}[{i}]") for i, (x, y) in enumerate(zip(a, b))] or [0.0])
-    if isinstance(a, str):
-        if a != b:  # provenance strings (versions) may differ
-            print(f"  note {where}: {a!r} (committed {b!r})")
-        return 0.0
-    if isinstance(a, bool) or a is None:
-        if a != b:
-            raise ValueError(f"{where}: {a!r} != {b!r}")
-        return 0.0
-    return abs(float(a) - float(b))
-
-
-def finish(name, text, out_dir, check):
-    target = fixture_dir() / name
-    if check:
-        committed = target.read_text()
-        if committed == text:
-            print(f"{name}: identical to the committed file")
-        else:
-            d = max_diff(json.loads(text), json.loads(committed))
-            print(f"{name}: differs from the committed file, max |difference| {d:.3e}")
-        return
-    path = Path(out_dir) / name if out_dir else target
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
-    print(f"wrote {path}")
-
-
-def f32(a):
-    """Round to float32 and widen back (the Rust API takes f32)."""
-    return np.asarray(a, dtype=np.float32).astype(np.float64)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -155,12 +107,10 @@ def make(numpy_oracle):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", help="write here instead of the fixture folder")
-    p.add_argument("--check", action="store_true", help="compare with the committed file, write nothing")
+    p = parser(__doc__)
     p.add_argument("--numpy-oracle", action="store_true", help="numpy instead of torch")
     a = p.parse_args()
-    finish("vae_loss_golden.json", make(a.numpy_oracle), a.out, a.check)
+    FIXTURES.finish("vae_loss_golden.json", make(a.numpy_oracle), a.out, a.check)
 
 
 if __name__ == "__main__":

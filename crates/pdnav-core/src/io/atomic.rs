@@ -10,16 +10,7 @@ use crate::{Error, Result};
 /// Writes `bytes` to `path` through a temporary file in the same folder, synced and renamed into
 /// place (`tempfile`'s persist).
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    fs::create_dir_all(dir).map_err(Error::io(dir))?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(Error::io(dir))?;
-    tmp.write_all(bytes).map_err(Error::io(path))?;
-    tmp.as_file().sync_all().map_err(Error::io(path))?;
-    tmp.persist(path).map_err(|e| Error::io(path)(e.error))?;
-    Ok(())
+    write_files(&[(path, bytes)])
 }
 
 /// Writes several files so that none is renamed into place before all are written: each goes to

@@ -5,9 +5,13 @@
 //!   such pair.
 //! * EuRoC: a sequence folder holding `mav0/imu0/data.csv` and
 //!   `mav0/state_groundtruth_estimate0/data.csv` (or the `mav0` folder itself).
+//! * TUM-VI: the same with `mav0/mocap0/data.csv` instead of the ground-truth estimate (a folder
+//!   holding both is EuRoC).
 //! * RoNIN: a sequence folder holding `data.hdf5` and `info.json`.
 //! * RIDI: a sequence folder holding `processed/data.csv` (or that `processed` folder).
 //! * TLIO: a sequence folder holding `imu0_resampled.npy`.
+//! * ADVIO: a sequence folder holding `ground-truth/pose.csv`, `iphone/accelerometer.csv` and
+//!   `iphone/gyro.csv` (or that `iphone` folder).
 //! * Phone: never guessed from the layout; name it with `--format phone`.
 
 use std::path::{Path, PathBuf};
@@ -42,6 +46,10 @@ pub enum Format {
     Ridi,
     Ronin,
     Tlio,
+    /// TUM-VI: also parsed from its dataset name, "TUM-VI".
+    #[strum(to_string = "tumvi", serialize = "tum-vi")]
+    Tumvi,
+    Advio,
     Phone,
 }
 
@@ -59,6 +67,8 @@ impl Format {
             Format::Ridi => "RIDI",
             Format::Ronin => "RoNIN",
             Format::Tlio => "TLIO",
+            Format::Tumvi => "TUM-VI",
+            Format::Advio => "ADVIO",
             Format::Phone => "phone",
         }
     }
@@ -89,6 +99,9 @@ pub fn detect(path: &Path) -> Result<Format> {
     if euroc_root(path).is_some() {
         return Ok(Format::Euroc);
     }
+    if tumvi_root(path).is_some() {
+        return Ok(Format::Tumvi);
+    }
     if path.join("data.hdf5").is_file() && path.join("info.json").is_file() {
         return Ok(Format::Ronin);
     }
@@ -99,6 +112,9 @@ pub fn detect(path: &Path) -> Result<Format> {
     }
     if path.join("imu0_resampled.npy").is_file() {
         return Ok(Format::Tlio);
+    }
+    if advio_root(path).is_some() {
+        return Ok(Format::Advio);
     }
     match oxiod_pairs(path)?.len() {
         0 => {}
@@ -112,8 +128,8 @@ pub fn detect(path: &Path) -> Result<Format> {
     }
     Err(Error::file(
         path,
-        "no known recording layout found (OxIOD, EuRoC, RoNIN, RIDI, TLIO); see docs/DATA.md, \
-         or give --format",
+        "no known recording layout found (OxIOD, EuRoC, TUM-VI, RoNIN, RIDI, TLIO, ADVIO); \
+         see docs/DATA.md, or give --format",
     ))
 }
 
@@ -141,14 +157,31 @@ pub fn oxiod_pairs(dir: &Path) -> Result<Vec<PathBuf>> {
 
 /// The `mav0` folder of a EuRoC sequence given as the sequence folder or as `mav0` itself.
 pub fn euroc_root(path: &Path) -> Option<PathBuf> {
-    [path.join("mav0"), path.to_path_buf()]
+    super::asl::mav0_root(path, "state_groundtruth_estimate0")
+}
+
+/// The `mav0` folder of a TUM-VI sequence (`mav0/imu0/data.csv` and `mav0/mocap0/data.csv`)
+/// given as the sequence folder or as `mav0` itself.
+pub fn tumvi_root(path: &Path) -> Option<PathBuf> {
+    super::asl::mav0_root(path, "mocap0")
+}
+
+/// The folder of an ADVIO sequence (holding `ground-truth/pose.csv`, `iphone/accelerometer.csv`
+/// and `iphone/gyro.csv`) given as that folder or as its `iphone` folder.
+pub fn advio_root(path: &Path) -> Option<PathBuf> {
+    let parent = path
+        .file_name()
+        .is_some_and(|n| n == "iphone")
+        .then(|| path.parent().map(Path::to_path_buf))
+        .flatten();
+    [Some(path.to_path_buf()), parent]
         .into_iter()
+        .flatten()
         .find(|root| {
-            root.join("imu0").join("data.csv").is_file()
-                && root
-                    .join("state_groundtruth_estimate0")
-                    .join("data.csv")
-                    .is_file()
+            let iphone = root.join("iphone");
+            root.join("ground-truth").join("pose.csv").is_file()
+                && iphone.join("accelerometer.csv").is_file()
+                && iphone.join("gyro.csv").is_file()
         })
 }
 
@@ -186,6 +219,28 @@ mod tests {
             Format::Ridi
         );
         assert_eq!(detect(&r.join("tlio/123")).unwrap(), Format::Tlio);
+        touch(&r.join("tum/dataset-room1_512/mav0/imu0/data.csv"));
+        touch(&r.join("tum/dataset-room1_512/mav0/mocap0/data.csv"));
+        let tum = r.join("tum/dataset-room1_512");
+        assert_eq!(detect(&tum).unwrap(), Format::Tumvi);
+        assert_eq!(detect(&tum.join("mav0")).unwrap(), Format::Tumvi);
+        // The motion capture alone, without the IMU, is no recording.
+        touch(&r.join("tum/no_imu/mav0/mocap0/data.csv"));
+        assert!(detect(&r.join("tum/no_imu")).is_err());
+        for f in [
+            "ground-truth/pose.csv",
+            "iphone/accelerometer.csv",
+            "iphone/gyro.csv",
+        ] {
+            touch(&r.join("advio/advio-02").join(f));
+        }
+        let advio = r.join("advio/advio-02");
+        assert_eq!(detect(&advio).unwrap(), Format::Advio);
+        assert_eq!(detect(&advio.join("iphone")).unwrap(), Format::Advio);
+        // Without the gyro it is no ADVIO sequence.
+        touch(&r.join("advio/advio-03/ground-truth/pose.csv"));
+        touch(&r.join("advio/advio-03/iphone/accelerometer.csv"));
+        assert!(detect(&r.join("advio/advio-03")).is_err());
     }
 
     #[test]
@@ -207,7 +262,10 @@ mod tests {
     #[test]
     fn names_round_trip() {
         let names: Vec<_> = Format::VARIANTS.iter().map(|f| f.name()).collect();
-        assert_eq!(names, ["oxiod", "euroc", "ridi", "ronin", "tlio", "phone"]);
+        assert_eq!(
+            names,
+            ["oxiod", "euroc", "ridi", "ronin", "tlio", "tumvi", "advio", "phone"]
+        );
         for &f in Format::VARIANTS {
             assert_eq!(f.name().parse::<Format>().unwrap(), f);
             assert_eq!(f.dataset_name().parse::<Format>().unwrap(), f);
@@ -217,7 +275,9 @@ mod tests {
         assert_eq!("OxIOD".parse::<Format>().unwrap(), Format::Oxiod);
         assert_eq!(
             "kitti".parse::<Format>().unwrap_err().to_string(),
-            "unknown format \"kitti\" (expected one of oxiod, euroc, ridi, ronin, tlio, phone)"
+            "unknown format \"kitti\" (expected one of oxiod, euroc, ridi, ronin, tlio, tumvi, \
+             advio, phone)"
         );
+        assert_eq!("tum-vi".parse::<Format>().unwrap(), Format::Tumvi);
     }
 }

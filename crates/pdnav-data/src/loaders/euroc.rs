@@ -13,24 +13,19 @@
 
 use std::path::Path;
 
-use nalgebra::UnitQuaternion;
-use pdnav_core::geometry::QuatOrder;
 use pdnav_core::signal::{resample_linear, resample_slerp};
 
+use super::asl::{read_imu, sequence_folder_name, Stream};
 use super::options::LoadOptions;
-use super::rate::{check_gaps, check_increasing, nominal_rate, to_recording_rate};
-use super::repair::record;
-use super::table::{read_table, Table};
 use crate::error::InFile;
 use crate::loaders::detect::euroc_root;
 use crate::recording::{
-    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording, Repair,
-    RepairKind,
+    Calibration, GroundTruth, Metadata, OrientationSource, Provenance, Recording,
 };
 use crate::{Error, Result};
 
 /// Columns of `imu0/data.csv`.
-pub const IMU_COLUMNS: usize = 7;
+pub const IMU_COLUMNS: usize = super::asl::IMU_COLUMNS;
 /// Columns of `state_groundtruth_estimate0/data.csv`.
 pub const GT_COLUMNS: usize = 17;
 /// Longest IMU gap bridged by interpolation (s).
@@ -41,8 +36,6 @@ pub const MAX_GT_GAP_S: f64 = 2.0;
 pub const MIN_OVERLAP_S: f64 = 1.0;
 /// The IMU of the EuRoC MAV.
 pub const DEVICE: &str = "ADIS16448";
-
-const NS_TO_S: f64 = 1e-9;
 
 /// Loads a EuRoC sequence given as its folder (holding `mav0/`) or as `mav0` itself.
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
@@ -66,45 +59,17 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let gt_path = root.join("state_groundtruth_estimate0").join("data.csv");
     let mut repairs = Vec::new();
 
-    let imu = Stream::read(&imu_path, IMU_COLUMNS, MAX_IMU_GAP_S, &mut repairs)?;
-    let gyro: Vec<_> = (0..imu.table.rows())
-        .map(|i| imu.table.vec3(i, 1))
-        .collect();
-    let accel: Vec<_> = (0..imu.table.rows())
-        .map(|i| imu.table.vec3(i, 4))
-        .collect();
-    let (t100, series) =
-        to_recording_rate(&imu_path, &imu.t, &[&accel, &gyro], imu.rate_hz, imu.factor)?;
-
-    let gt = Stream::read(&gt_path, GT_COLUMNS, MAX_GT_GAP_S, &mut repairs)?;
+    let imu = read_imu(&imu_path, MAX_IMU_GAP_S, &mut repairs)?;
+    let gt = Stream::read(&gt_path, GT_COLUMNS, &mut repairs)?;
+    gt.multiple_of_100_hz(MAX_GT_GAP_S, &mut repairs)?;
     let (gt_t0, gt_t1) = (gt.t[0], gt.t[gt.t.len() - 1]);
-    let keep: Vec<usize> = (0..t100.len())
-        .filter(|&k| t100[k] >= gt_t0 && t100[k] <= gt_t1)
-        .collect();
-    let overlap = match (keep.first(), keep.last()) {
-        (Some(&a), Some(&b)) => t100[b] - t100[a],
-        _ => 0.0,
-    };
-    if overlap < MIN_OVERLAP_S {
-        return Err(Error::file(
-            &gt_path,
-            format!(
-                "covers {gt_t0:.3}-{gt_t1:.3} s, the IMU {:.3}-{:.3} s: {overlap:.3} s of overlap, \
-                 at least {MIN_OVERLAP_S} s needed",
-                imu.t[0],
-                imu.t[imu.t.len() - 1]
-            ),
-        ));
-    }
-    let t: Vec<f64> = keep.iter().map(|&k| t100[k]).collect();
-    let gyro100: Vec<_> = keep.iter().map(|&k| series[1][k]).collect();
-    let accel100: Vec<_> = keep.iter().map(|&k| series[0][k]).collect();
-    let ground_truth = ground_truth(&gt, &t)?;
+    let imu = imu.within(&gt_path, gt_t0, gt_t1, MIN_OVERLAP_S)?;
+    let ground_truth = ground_truth(&gt, &imu.t)?;
 
     Recording::from_device_frame(
-        t,
-        accel100,
-        gyro100,
+        imu.t,
+        imu.accel,
+        imu.gyro,
         ground_truth.orientation.clone(),
         source,
         Some(ground_truth),
@@ -119,70 +84,17 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     .in_file(&imu_path)
 }
 
-/// One timestamped file: rows with missing values dropped (and reported), times checked.
-struct Stream {
-    table: Table,
-    t: Vec<f64>,
-    rate_hz: f64,
-    factor: usize,
-}
-
-impl Stream {
-    fn read(
-        path: &Path,
-        columns: usize,
-        max_gap_s: f64,
-        repairs: &mut Vec<Repair>,
-    ) -> Result<Stream> {
-        let mut table = read_table(path, columns)?;
-        if let Some(i) = (0..table.rows()).find(|&i| table.row(i)[0].is_nan()) {
-            return Err(Error::parse(path, table.lines[i], "missing timestamp"));
-        }
-        let missing: Vec<bool> = table.complete.iter().map(|c| !c).collect();
-        repairs.extend(record(RepairKind::MissingValues, path, &missing));
-        let complete = table.complete.clone();
-        table.retain_rows(&complete);
-        if table.rows() < 2 {
-            return Err(Error::file(path, "fewer than two complete rows"));
-        }
-        let t: Vec<f64> = (0..table.rows())
-            .map(|i| table.row(i)[0] * NS_TO_S)
-            .collect();
-        check_increasing(path, &t, &table.lines)?;
-        let (rate_hz, factor) = nominal_rate(path, &t)?;
-        repairs.extend(check_gaps(path, &t, &table.lines, rate_hz, max_gap_s)?);
-        Ok(Stream {
-            table,
-            t,
-            rate_hz,
-            factor,
-        })
-    }
-}
-
 /// Ground-truth poses on the times `t` (within the file's span), with labels.
 fn ground_truth(gt: &Stream, t: &[f64]) -> Result<GroundTruth> {
-    let path = &gt.table.path;
-    let position: Vec<_> = (0..gt.table.rows()).map(|i| gt.table.vec3(i, 1)).collect();
-    let orientation = (0..gt.table.rows())
-        .map(|i| gt.table.quat(i, 4, QuatOrder::Wxyz, "quaternion w,x,y,z"))
-        .collect::<Result<Vec<UnitQuaternion<f64>>>>()?;
-    let position = resample_linear(&gt.t, &position, t).in_file(path)?;
-    let orientation = resample_slerp(&gt.t, &orientation, t).in_file(path)?;
+    let path = gt.path();
+    let position = resample_linear(&gt.t, &gt.positions(), t).in_file(path)?;
+    let orientation = resample_slerp(&gt.t, &gt.orientations()?, t).in_file(path)?;
     GroundTruth::from_poses(t, position, orientation).in_file(path)
 }
 
 /// EuRoC metadata: the sequence name is the folder above `mav0`.
 fn metadata(root: &Path) -> Metadata {
-    let seq_dir = if root.file_name().is_some_and(|n| n == "mav0") {
-        root.parent().unwrap_or(root)
-    } else {
-        root
-    };
-    let sequence = seq_dir
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let sequence = sequence_folder_name(root);
     let environment = if sequence.starts_with("MH") {
         Some("machine hall".to_owned())
     } else if sequence.starts_with('V') {

@@ -3,10 +3,13 @@
 //! [`load`] detects the format (or takes it from the caller) and dispatches. Shared steps live in
 //! helper modules: reading numeric tables with line numbers (`table`), repairing flagged samples
 //! (`repair`), bringing a stream to 100 Hz (`rate`), the IMU-to-ground-truth calibration
-//! (`imu_to_body`), motion-capture glitch detection (`glitch`) and reading split-list files
-//! (`lists`). Each module uses only the ones below it: the dataset loaders use the shared
-//! steps, [`split`] uses the loaders that have split lists, and this module dispatches.
+//! (`imu_to_body`), motion-capture glitch detection (`glitch`), bridging motion-capture dropouts
+//! with the IMU (`dropout`), the ASL `mav0/` layout of EuRoC and TUM-VI (`asl`) and reading
+//! split-list files (`lists`). Each module uses only the ones below it: the dataset loaders use
+//! the shared steps, [`split`] uses the loaders that have split lists, and this module
+//! dispatches.
 
+pub mod advio;
 pub mod detect;
 pub mod euroc;
 pub mod oxiod;
@@ -15,11 +18,15 @@ pub mod ridi;
 pub mod ronin;
 pub mod split;
 pub mod tlio;
+pub mod tumvi;
 
+pub(crate) mod asl;
 pub(crate) mod coremotion;
+pub(crate) mod dropout;
 pub(crate) mod glitch;
 pub(crate) mod heading;
 pub(crate) mod imu_to_body;
+pub(crate) mod levelling;
 pub(crate) mod lists;
 pub(crate) mod named_table;
 pub(crate) mod rate;
@@ -49,6 +56,8 @@ pub fn load(path: &Path, format: Option<Format>, options: &LoadOptions) -> Resul
         Format::Ridi => ridi::load(path, options),
         Format::Ronin => ronin::load(path, options),
         Format::Tlio => tlio::load(path, options),
+        Format::Tumvi => tumvi::load(path, options),
+        Format::Advio => advio::load(path, options),
         Format::Phone => phone::load(path, options),
     }
 }

@@ -33,6 +33,7 @@ use pdnav_core::geometry::QuatOrder;
 use super::detect::oxiod_partner;
 use super::heading::align_heading;
 use super::imu_to_body::{self, ImuToBody};
+use super::levelling::levelling;
 use super::options::LoadOptions;
 use super::repair::{check_runs, fill_quat, fill_vec3, record};
 use super::table::{read_table, Table};
@@ -191,6 +192,17 @@ pub fn load_pair(imu_path: &Path, vi_path: &Path, options: &LoadOptions) -> Resu
         }
     }
     let gt_orientation: Vec<UnitQuaternion<f64>> = body.iter().map(|q| q * cal.rotation).collect();
+    // The Vicon world levelled onto gravity (loaders/levelling.rs): positions and orientations
+    // turned alike, so labels and inputs stay in one world.
+    let level = levelling(
+        &gt_orientation,
+        &(0..m)
+            .map(|k| imu_data.specific_force[pairing.imu_row(k)])
+            .collect::<Vec<_>>(),
+    );
+    let position: Vec<Vector3<f64>> = position.iter().map(|p| level * p).collect();
+    let gt_orientation: Vec<UnitQuaternion<f64>> =
+        gt_orientation.iter().map(|q| level * q).collect();
     let ground_truth = GroundTruth::from_poses(&tk, position, gt_orientation).in_file(vi_path)?;
 
     let first_good = glitches.iter().position(|g| !g).unwrap_or(0);

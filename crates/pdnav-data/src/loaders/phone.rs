@@ -9,9 +9,10 @@
 //! | orientation (optional) | `qw,qx,qy,qz` (`quat_*`, `ori_*`) | unit quaternion, device -> gravity-aligned world (z up); each component is named, so no order is assumed |
 //! | ground-truth position (optional) | `pos_x,y,z` (`gt_pos_*`) | m, in that same z-up world |
 //!
-//! Without an orientation the world frame comes from [`tilt_filter`]: the gyro integrated with
-//! the accelerometer's tilt correction, gravity-aligned with a free heading (0 at the start,
-//! drifting with the gyro bias); positions given without an orientation are then in a frame
+//! Without an orientation the world frame comes from pdnav's attitude filter
+//! ([`crate::attitude`]): the gyro integrated (its bias learned at rest) with the accelerometer's
+//! tilt correction, gravity-aligned with a free heading (0 at the start, drifting with the
+//! remaining gyro error); positions given without an orientation are then in a frame
 //! whose heading is unrelated to it, so evaluation needs an alignment that solves the heading.
 //! Without positions the recording has no ground truth and no labels. Any rate is accepted (a
 //! rate that is not a multiple of 100 Hz is interpolated onto the next one above before the
@@ -19,8 +20,6 @@
 //! bridged. Two checks catch the usual export mistakes: the accelerometer must average about g
 //! in magnitude (not g units), and with an orientation the world-frame specific force must
 //! average about (0, 0, +g) (not an inverted quaternion, nor iOS's opposite sign).
-
-pub mod tilt_filter;
 
 use std::path::Path;
 
@@ -30,6 +29,7 @@ use pdnav_core::geometry::{rotate_series, QuatOrder};
 use super::named_table::{read_named_table, Header};
 use super::options::LoadOptions;
 use super::synced::Stream;
+use crate::attitude::{estimate_attitude, AttitudeConfig, STANDARD_GRAVITY_M_S2};
 use crate::error::InFile;
 use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording, RECORDING_RATE_HZ};
 use crate::{Error, Result};
@@ -117,7 +117,14 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         check_world_gravity(path, &q100, &imu.specific_force)?;
         q100
     } else {
-        tilt_filter::tilt_attitude(&imu.specific_force, &imu.gyro, 1.0 / RECORDING_RATE_HZ)
+        estimate_attitude(
+            &AttitudeConfig::default(),
+            &imu.specific_force,
+            &imu.gyro,
+            None,
+            1.0 / RECORDING_RATE_HZ,
+        )
+        .orientation
     };
     let ground_truth = if layout.pos {
         let pos_at = if layout.quat { QUAT + 4 } else { QUAT };
@@ -242,7 +249,7 @@ fn check_world_gravity(
 ) -> Result<()> {
     let world = rotate_series(q, specific_force).in_file(path)?;
     let mean = world.iter().sum::<Vector3<f64>>() / world.len().max(1) as f64;
-    let up = Vector3::new(0.0, 0.0, tilt_filter::G);
+    let up = Vector3::new(0.0, 0.0, STANDARD_GRAVITY_M_S2);
     if (mean - up).norm() > WORLD_GRAVITY_TOLERANCE {
         return Err(Error::file(
             path,

@@ -8,9 +8,9 @@
 //! [`placement`] on the body. The ideal accelerometer and gyroscope are the exact specific force
 //! `Rᵀ(a + g ẑ)` and body rate of the device frame; each device's [`sensor`] error model (white
 //! noise, bias instability, bias random walk, scale, misalignment, constant bias) gives the
-//! measurements, and an [`orientation_filter`] running on them gives the phone's own drifting
-//! orientation estimate (the game rotation vector). Several [`people`] with their own gait walk
-//! the sequences.
+//! measurements, and pdnav's attitude filter ([`crate::attitude`], in the configuration of a
+//! phone's own fusion) running on them gives the phone's drifting orientation estimate (the game
+//! rotation vector). Several [`people`] with their own gait walk the sequences.
 //!
 //! The [`dataset`] is written in RIDI's layout ([`writer`]), so the RIDI loader reads it like the
 //! real data set, plus `simulation.json` with every sequence's full parameters. Everything is
@@ -19,7 +19,6 @@
 pub mod dataset;
 pub mod gait;
 pub mod kinematics;
-pub mod orientation_filter;
 pub mod path;
 pub mod people;
 pub mod placement;

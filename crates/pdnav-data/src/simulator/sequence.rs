@@ -13,11 +13,11 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use super::gait::Gait;
-use super::orientation_filter::OrientationFilter;
 use super::path::{PathSampler, Scenario};
 use super::people::Person;
 use super::placement::{DeviceMotion, Placement};
 use super::sensor::{ImuErrors, SensorProcess};
+use crate::attitude::{AttitudeConfig, AttitudeFilter, ImuSample};
 use crate::{Error, Result};
 
 /// The rate of the simulated streams: RIDI's 200 Hz.
@@ -146,7 +146,7 @@ pub fn simulate_sequence(spec: &SequenceSpec) -> Result<SimulatedSequence> {
         ideal_gyro: Vec::with_capacity(n),
         ideal_acce: Vec::with_capacity(n),
     };
-    let mut filter: Option<OrientationFilter> = None;
+    let mut filter: Option<AttitudeFilter> = None;
     for k in 0..n {
         let t = k as f64 * dt;
         let state = path.next_state();
@@ -162,13 +162,21 @@ pub fn simulate_sequence(spec: &SequenceSpec) -> Result<SimulatedSequence> {
         );
         let filter = match &mut filter {
             Some(f) => {
-                f.update(&gyro, &acce, dt);
+                f.update(
+                    &ImuSample {
+                        gyro,
+                        specific_force: acce,
+                        magnetic_field: None,
+                        at_rest: false,
+                    },
+                    dt,
+                );
                 f
             }
             // The phone's fusion has settled before the recording starts: true tilt, own heading.
-            None => filter.insert(OrientationFilter::new(
+            None => filter.insert(AttitudeFilter::new(
+                AttitudeConfig::game_rotation_vector(GRAVITY_M_S2),
                 rv_offset * device.orientation,
-                GRAVITY_M_S2,
             )),
         };
         let grav = filter.gravity();

@@ -7,6 +7,7 @@
 //!   ground truth, velocity and angular-velocity labels (`y`, 6 × 100 f32);
 //! * [`WindowFrame`]: the world frame (the paper's) or the device's heading frame;
 //! * [`YawAugmentation`]: the random rotation about world z applied to inputs and labels alike;
+//! * [`SensorAugmentation`]: a real phone's errors (attitude tilt, bias, scale, noise) on inputs;
 //! * [`Standardization`]: the global divisors of the STFT (the paper's, or computed from a
 //!   training set);
 //! * [`Batch`]: windows stacked into flat `(B, 6, 100)` arrays.
@@ -14,6 +15,7 @@
 mod batch;
 mod frame;
 mod rotation;
+mod sensor_augmentation;
 mod standardization;
 mod tiling;
 mod window;
@@ -22,6 +24,7 @@ mod yaw_augmentation;
 pub use batch::Batch;
 pub use frame::{device_heading, WindowFrame};
 pub use rotation::{rotate_triplets, rotate_yaw};
+pub use sensor_augmentation::SensorAugmentation;
 pub use standardization::{
     Standardization, PAPER_ACC_STD, PAPER_ANG_VEL_STD, PAPER_GYRO_STD, PAPER_STD_SCALING,
     PAPER_VEL_STD,

@@ -132,6 +132,13 @@ fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
                 "{name}: mean world specific force {f:?}"
             );
         }
+        // The Vicon world is levelled onto gravity (loaders/levelling.rs): the mean world
+        // specific force has no horizontal part left (before levelling: −0.12 m/s² on x in
+        // every recording, a 0.7° tilt).
+        assert!(
+            f.x.hypot(f.y) < 1e-6,
+            "{name}: the levelled world keeps a horizontal gravity part {f:?}"
+        );
         assert!(
             (150.0..=180.0).contains(&angle),
             "{name}: IMU-to-body angle {angle}"

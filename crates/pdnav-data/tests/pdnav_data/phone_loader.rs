@@ -64,7 +64,7 @@ fn a_log_with_orientation_and_positions() {
 }
 
 #[test]
-fn without_orientation_the_tilt_filter_finds_gravity_with_a_free_heading() {
+fn without_orientation_the_attitude_filter_finds_gravity_with_a_free_heading() {
     let (_dir, path) = without(&["qw", "qx", "qy", "qz"]);
     let rec = load_phone(&path).unwrap();
     // Tilt: the estimated "up" in the device frame against the true one. Walking a circle, the

@@ -40,42 +40,31 @@ fn inputs_without_the_needed_columns_are_refused() {
     assert!(!paths.tum.exists() && !paths.dense.exists());
 
     // Outputs that would replace the input, or each other, are refused before anything runs.
-    for (tum, dense) in [
-        (csv.clone(), d.path().join("x.csv")),
-        (d.path().join("x.tum"), csv.clone()),
+    let before = std::fs::read(&csv).unwrap();
+    let same = d.path().join("same.tum");
+    for (tum, dense, expected) in [
+        (
+            csv.clone(),
+            d.path().join("x.csv"),
+            "is the input recording",
+        ),
+        (
+            d.path().join("x.tum"),
+            csv.clone(),
+            "is the input recording",
+        ),
+        (same.clone(), same, "name them apart"),
     ] {
         let paths = InferPaths {
             input: csv.clone(),
             tum,
             dense,
         };
-        let e = infer_file(
-            estimator.as_ref(),
-            &paths,
-            None,
-            None,
-            &InferOptions::default(),
-        )
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("is the input recording"), "{e}");
+        let options = InferOptions::default();
+        let e = infer_file(estimator.as_ref(), &paths, None, None, &options)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(expected), "{e}");
     }
-    let before = std::fs::read(&csv).unwrap();
-    let same = d.path().join("same.tum");
-    let paths = InferPaths {
-        input: csv.clone(),
-        tum: same.clone(),
-        dense: same,
-    };
-    let e = infer_file(
-        estimator.as_ref(),
-        &paths,
-        None,
-        None,
-        &InferOptions::default(),
-    )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("name them apart"), "{e}");
     assert_eq!(std::fs::read(&csv).unwrap(), before);
 }

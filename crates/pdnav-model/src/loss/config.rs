@@ -1,9 +1,6 @@
 //! Settings of the dual-domain loss, with the paper's and the authors' effective values as presets.
 
-use burn::prelude::*;
 use serde::{Deserialize, Serialize};
-
-use super::DualDomainLoss;
 
 /// The authors' `scale` s: every Huber argument is divided by it (κ = 1/s).
 const AUTHORS_SCALE: f64 = 1e-3;
@@ -56,10 +53,5 @@ impl LossConfig {
             similarity_factor: AUTHORS_SIMILARITY_FACTOR,
             ..Self::paper()
         }
-    }
-
-    /// The loss module with its 2×5 log-variances initialised to 0, as the authors do.
-    pub fn init(&self, device: &Device) -> DualDomainLoss {
-        DualDomainLoss::new(*self, device)
     }
 }

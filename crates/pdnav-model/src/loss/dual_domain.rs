@@ -34,6 +34,13 @@ pub enum Modality {
     AngularVelocity,
 }
 
+impl LossConfig {
+    /// The loss module with its 2×5 log-variances initialised to 0, as the authors do.
+    pub fn init(&self, device: &Device) -> DualDomainLoss {
+        DualDomainLoss::new(*self, device)
+    }
+}
+
 impl Modality {
     pub const ALL: [Modality; 2] = [Modality::Velocity, Modality::AngularVelocity];
 

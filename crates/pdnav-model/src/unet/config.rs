@@ -2,7 +2,6 @@
 
 use burn::prelude::*;
 
-use super::model::Unet3d;
 use crate::Error;
 
 /// Heads of the input temporal transformer (`transformer_in`), fixed in diffusers whatever the
@@ -138,12 +137,5 @@ impl Unet3dConfig {
             ));
         }
         Ok(())
-    }
-
-    /// Builds the network with freshly initialised weights (diffusers' initialisation: torch
-    /// default uniform fan-in bounds, zeros on the last temporal convolution).
-    pub fn init(&self, device: &Device) -> crate::Result<Unet3d> {
-        self.validate()?;
-        Ok(Unet3d::new(self, device))
     }
 }

@@ -33,6 +33,15 @@ pub struct Unet3d {
     pub(crate) time_proj_dim: usize,
 }
 
+impl Unet3dConfig {
+    /// Builds the network with freshly initialised weights (diffusers' initialisation: torch
+    /// default uniform fan-in bounds, zeros on the last temporal convolution).
+    pub fn init(&self, device: &Device) -> crate::Result<Unet3d> {
+        self.validate()?;
+        Ok(Unet3d::new(self, device))
+    }
+}
+
 impl Unet3d {
     /// Assumes a validated `config` (see [`Unet3dConfig::init`]).
     pub(crate) fn new(config: &Unet3dConfig, device: &Device) -> Self {

@@ -1,9 +1,7 @@
 //! Sizes of the VAE: the paper's and a tiny one for tests.
 
-use burn::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Vae, VaeDecoder, VaeEncoder};
 use crate::spectra::{StftConfig, COMPLEX_PARTS, SPECTRUM_CHANNELS};
 use crate::{Error, Result};
 
@@ -59,21 +57,6 @@ impl VaeConfig {
     pub fn input_shape(&self) -> [usize; 4] {
         let [f, t, p] = self.extent;
         [self.channels, f, t, p]
-    }
-
-    pub fn init_encoder(&self, device: &Device) -> Result<VaeEncoder> {
-        VaeEncoder::new(*self, device)
-    }
-
-    pub fn init_decoder(&self, device: &Device) -> Result<VaeDecoder> {
-        VaeDecoder::new(*self, device)
-    }
-
-    pub fn init(&self, device: &Device) -> Result<Vae> {
-        Ok(Vae {
-            encoder: self.init_encoder(device)?,
-            decoder: self.init_decoder(device)?,
-        })
     }
 
     pub(crate) fn validate(&self) -> Result<()> {

@@ -20,6 +20,12 @@ pub struct VaeDecoder {
     config: VaeConfig,
 }
 
+impl VaeConfig {
+    pub fn init_decoder(&self, device: &Device) -> Result<VaeDecoder> {
+        VaeDecoder::new(*self, device)
+    }
+}
+
 impl VaeDecoder {
     pub fn new(config: VaeConfig, device: &Device) -> Result<Self> {
         config.validate()?;

@@ -35,6 +35,12 @@ pub struct VaeEncoder {
     config: VaeConfig,
 }
 
+impl VaeConfig {
+    pub fn init_encoder(&self, device: &Device) -> Result<VaeEncoder> {
+        VaeEncoder::new(*self, device)
+    }
+}
+
 impl VaeEncoder {
     pub fn new(config: VaeConfig, device: &Device) -> Result<Self> {
         config.validate()?;

@@ -3,7 +3,7 @@
 use burn::prelude::*;
 
 use super::encoder::latent;
-use super::{LatentMode, VaeDecoder, VaeEncoder};
+use super::{LatentMode, VaeConfig, VaeDecoder, VaeEncoder};
 use crate::Result;
 
 #[derive(Module, Debug)]
@@ -21,6 +21,15 @@ pub struct VaeOutput {
     pub logvar: Tensor<2>,
     /// The latent the decoder saw.
     pub z: Tensor<2>,
+}
+
+impl VaeConfig {
+    pub fn init(&self, device: &Device) -> Result<Vae> {
+        Ok(Vae {
+            encoder: self.init_encoder(device)?,
+            decoder: self.init_decoder(device)?,
+        })
+    }
 }
 
 impl Vae {
