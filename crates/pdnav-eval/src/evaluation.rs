@@ -26,7 +26,7 @@ use pdnav_report::{
 use crate::estimator::{
     MotionEstimator, PredictRequest, PromptChoice, DEFAULT_BATCH, DEFAULT_SEED,
 };
-use crate::estimators::{GroundTruthLabels, StandingStill, GROUND_TRUTH_LABELS};
+use crate::estimators::{ArkitTrack, GroundTruthLabels, StandingStill, GROUND_TRUTH_LABELS};
 use crate::inference::{infer, load_recording, InferOptions};
 use crate::scoring::Scorer;
 use crate::stitching::Stitching;
@@ -84,6 +84,9 @@ pub struct EvalOptions {
     /// Adds the ground-truth labels as a prediction: the error floor the orientation source
     /// leaves to any model.
     pub labels_reference: bool,
+    /// Adds ADVIO's ARKit track (every recording must be an ADVIO sequence; compare it under
+    /// the 4-DoF alignment).
+    pub arkit_reference: bool,
     pub computation: bool,
     pub embedding: bool,
     pub seed: u64,
@@ -109,6 +112,7 @@ impl Default for EvalOptions {
             prompt_ablation: true,
             standing_still: true,
             labels_reference: true,
+            arkit_reference: false,
             computation: true,
             embedding: true,
             seed: DEFAULT_SEED,
@@ -239,6 +243,9 @@ pub fn evaluate(
     let mut entries = entries;
     if options.labels_reference {
         entries.push(Entry::new(Box::new(GroundTruthLabels::default())));
+    }
+    if options.arkit_reference {
+        entries.push(Entry::new(Box::new(ArkitTrack::default())));
     }
     if options.standing_still {
         entries.push(Entry::new(Box::new(StandingStill::default())));

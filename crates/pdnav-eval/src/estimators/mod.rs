@@ -1,6 +1,7 @@
 //! The implementations of [`crate::estimator::MotionEstimator`], and [`load`], which opens any
 //! model folder as the estimator its `config.json` names.
 
+pub mod arkit;
 pub mod ground_truth_labels;
 pub mod pedestrian_diffusion;
 pub mod standing_still;
@@ -9,6 +10,7 @@ use std::path::Path;
 
 use pdnav_model::model_folder::{model_kind, resolve_model_dir, ModelKind, CONFIG_FILE};
 
+pub use arkit::{ArkitTrack, ARKIT};
 pub use ground_truth_labels::{GroundTruthLabels, GROUND_TRUTH_LABELS};
 pub use pedestrian_diffusion::PdEstimator;
 pub use standing_still::{StandingStill, STANDING_STILL};

@@ -1,5 +1,6 @@
 //! pdnav-eval's integration tests: one binary, one module per concern.
 
+mod arkit;
 mod errors;
 mod protocols;
 mod stitching;

@@ -62,6 +62,10 @@ pub struct Args {
     /// integrated like a prediction: the error the orientation source alone leaves).
     #[arg(long)]
     pub no_labels_reference: bool,
+    /// Add ADVIO's ARKit track as a reference run (ADVIO recordings only; compare with
+    /// `--align posyaw`, ARKit's world has its own heading and origin).
+    #[arg(long)]
+    pub arkit: bool,
     /// Zero velocity and angular velocity where the IMU shows the phone at rest, before
     /// integration (as `pdnav infer --zero-velocity`).
     #[arg(long)]
@@ -120,6 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         prompt_ablation: !args.no_ablation,
         standing_still: !args.no_standing_still,
         labels_reference: !args.no_labels_reference,
+        arkit_reference: args.arkit,
         zero_velocity: args.zero_velocity.then(RestDetector::default),
         computation: !args.no_computation,
         seed: args.seed,
