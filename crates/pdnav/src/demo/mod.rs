@@ -21,6 +21,7 @@ pub mod side_by_side;
 
 use anyhow::{anyhow, Context, Result};
 use pdnav_data::sources::{RunSplit, SourceConfig, SourceKind};
+use pdnav_data::windows::{SensorAugmentation, WindowFrame};
 use pdnav_eval::estimators::load;
 use pdnav_eval::evaluation::{load_eval_data, run_eval, Entry, EvalOptions, PAPER_SWEEP};
 use pdnav_report::ReportFiles;
@@ -42,6 +43,10 @@ const MODEL_SHARE: f64 = 0.45;
 /// The demo's learning rate: its few hundred steps need a larger one than the authors' 1e-4
 /// (the published OxIOD model was trained at the same rate; docs/RESULTS.md).
 const DEMO_LR: f64 = 5e-4;
+/// How often a training window at rest enters an epoch, and the largest attitude tilt error
+/// added to a training window (degrees).
+const DEMO_REST_REPEAT: usize = 8;
+const DEMO_TILT_DEG: f64 = 2.0;
 /// Validation passes per training run.
 const VALIDATIONS: usize = 4;
 /// Relative cost of one VAE step against one PD step (measured: about 1/40).
@@ -406,6 +411,15 @@ fn run_config(
     }
     let mut data = DataConfig::with_sources(sources);
     data.max_val_windows = if plan.preset == "tiny" { 32 } else { 128 };
+    // The recipe that tracks unseen OxIOD recordings (docs/RESULTS.md): windows in the device's
+    // heading frame, the windows at rest repeated, and a few degrees of attitude tilt error.
+    data.frame = WindowFrame::Heading;
+    data.yaw_augmentation = false;
+    data.rest_repeat = DEMO_REST_REPEAT;
+    data.augmentation = SensorAugmentation {
+        tilt_deg: DEMO_TILT_DEG,
+        ..SensorAugmentation::default()
+    };
     let steps = |n: usize| TrainConfig {
         steps: Some(n),
         batch: plan.batch,
