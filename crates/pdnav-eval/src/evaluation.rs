@@ -293,20 +293,13 @@ pub fn evaluate(
         } else {
             Prompt::None
         };
-        runs.push(ModelRun::new(
-            &entry.label,
-            run_steps,
-            prompt,
-            headline.clone(),
-            &aggregation,
-        )?);
-        let extra_known: Vec<SequenceResult> = headline[..extra.len()].to_vec();
+        let extra_known = &headline[..extra.len()];
         if sweep_entry == Some(i) && !options.sweep.is_empty() {
             let mut sweep_runs = Vec::new();
             for &t in &options.sweep {
                 let sequences = if Some(t) == steps {
                     runner.bar.inc(extra.len() as u64);
-                    extra_known.clone()
+                    extra_known.to_vec()
                 } else {
                     runner.run(
                         entry,
@@ -337,7 +330,7 @@ pub fn evaluate(
                     &entry.label,
                     run_steps,
                     Prompt::Known,
-                    extra_known,
+                    extra_known.to_vec(),
                     &aggregation,
                 )?,
                 ModelRun::new(
@@ -349,6 +342,13 @@ pub fn evaluate(
                 )?,
             )?);
         }
+        runs.push(ModelRun::new(
+            &entry.label,
+            run_steps,
+            prompt,
+            headline,
+            &aggregation,
+        )?);
     }
     runner.bar.finish_and_clear();
 

@@ -101,14 +101,18 @@ impl TrainingInfo {
 /// The kind named by `dir/config.json`.
 pub fn model_kind(dir: &Path) -> Result<ModelKind> {
     let path = config_path(dir)?;
-    let config: serde_json::Value = read_json(&path)?;
+    kind_of(&path, &read_json(&path)?)
+}
+
+/// The kind named by `config`, the JSON of `path`.
+fn kind_of(path: &Path, config: &serde_json::Value) -> Result<ModelKind> {
     let Some(kind) = config.get(KIND_KEY) else {
         return Ok(ModelKind::Pd);
     };
     let name = kind.as_str().unwrap_or_default();
     name.parse().map_err(|_| {
         Error::bad_file(
-            &path,
+            path,
             format!(
                 "unknown model kind {kind} (known: {})",
                 <ModelKind as strum::VariantNames>::VARIANTS.join(", ")
@@ -161,19 +165,19 @@ pub fn write_config<T: Serialize>(dir: &Path, kind: ModelKind, config: &T) -> Re
 /// unknown keys are the configuration type's to refuse, and errors name the file's line.
 pub fn read_config<T: DeserializeOwned>(dir: &Path, kind: ModelKind) -> Result<T> {
     let path = config_path(dir)?;
-    let found = model_kind(dir)?;
-    if found != kind {
-        return Err(Error::bad_file(
-            &path,
-            format!("holds a '{}' model, not '{}'", found.name(), kind.name()),
-        ));
-    }
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
     let syntax = |cause: serde_json::Error| Error::ConfigSyntax {
         path: path.clone(),
         line: cause.line(),
         cause,
     };
+    let found = kind_of(&path, &serde_json::from_str(&text).map_err(syntax)?)?;
+    if found != kind {
+        return Err(Error::bad_file(
+            &path,
+            format!("holds a '{}' model, not '{}'", found.name(), kind.name()),
+        ));
+    }
     let mut json = serde_json::Deserializer::from_str(&text);
     let config = T::deserialize(WithoutKey {
         inner: &mut json,

@@ -20,6 +20,8 @@ use pdnav_data::loaders::advio::{
 use pdnav_data::loaders::{detect, Format};
 use pdnav_data::{CalibrationMethod, LoadOptions, OrientationSource, Recording, RepairKind};
 
+use crate::real_data::median;
+
 const G: f64 = 9.81;
 /// Samples in one second.
 const SECOND: usize = 100;
@@ -36,11 +38,6 @@ fn sequences(root: &Path) -> Vec<PathBuf> {
 fn load(dir: &Path, conventions: Conventions) -> (Recording, Details) {
     advio::load_with(dir, &LoadOptions::default(), conventions)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-}
-
-fn median(mut x: Vec<f64>) -> f64 {
-    let mid = x.len() / 2;
-    *x.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 fn fit_residual(rec: &Recording) -> f64 {

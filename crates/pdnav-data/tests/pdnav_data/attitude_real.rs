@@ -11,8 +11,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::io::shared_data::shared_data_or_skip;
 use pdnav_core::trajectory::yaw;
 use pdnav_data::attitude::{estimate_attitude, AttitudeConfig, AttitudeEstimate};
-use pdnav_data::loaders::detect::oxiod_partner;
 use pdnav_data::{detect, load, Format, LoadOptions, OrientationSource, Recording};
+
+use crate::real_data::oxiod_imu_files;
 
 const DT: f64 = 1.0 / pdnav_data::RECORDING_RATE_HZ;
 /// Samples averaged for the heading offset at the start and at the end (1 s).
@@ -87,26 +88,6 @@ struct Case {
     rec: Recording,
     magnet: Option<Vec<Vector3<f64>>>,
     own: Option<(&'static str, Vec<UnitQuaternion<f64>>)>,
-}
-
-fn oxiod_files(root: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![root.join("oxiod")];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if oxiod_partner(&p).is_some() {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 fn read_rows(path: &Path) -> Vec<Vec<f64>> {
@@ -205,7 +186,7 @@ fn detected_folders(root: &Path, dir: &str) -> Vec<PathBuf> {
 
 fn cases(root: &Path) -> Vec<Case> {
     let mut out = Vec::new();
-    for imu in oxiod_files(root) {
+    for imu in oxiod_imu_files(root) {
         let rec = load(
             &imu,
             Some(Format::Oxiod),

@@ -6,13 +6,10 @@ use pdnav_core::io::shared_data::shared_data_or_skip;
 use pdnav_data::loaders::euroc;
 use pdnav_data::{Error, LoadOptions, OrientationSource, RECORDING_RATE_HZ};
 
+use crate::real_data::{assert_gravity_up, median};
+
 const SEQUENCES: [&str; 2] = ["V1_02_medium", "MH_04_difficult"];
 const GRAVITY_TOLERANCE: f64 = 0.35;
-
-fn median(mut x: Vec<f64>) -> f64 {
-    let mid = x.len() / 2;
-    *x.select_nth_unstable_by(mid, f64::total_cmp).1
-}
 
 #[test]
 fn real_euroc_sequences_load_at_100_hz_with_consistent_labels() {
@@ -38,10 +35,7 @@ fn real_euroc_sequences_load_at_100_hz_with_consistent_labels() {
         assert!(s.duration_s > 80.0, "{seq}: {} s", s.duration_s);
 
         let f = rec.mean_world_specific_force();
-        for axis in 0..3 {
-            let want = [0.0, 0.0, 9.81][axis];
-            assert!((f[axis] - want).abs() <= GRAVITY_TOLERANCE, "{seq}: {f:?}");
-        }
+        assert_gravity_up(&f, GRAVITY_TOLERANCE, seq);
         let gt = rec.ground_truth.as_ref().unwrap();
         let p = integrate_velocity(
             &gt.velocity,

@@ -11,6 +11,7 @@ mod oxiod_fixture;
 mod oxiod_real;
 mod phone_loader;
 mod prompt_text;
+mod real_data;
 mod recording_invariants;
 mod ridi_loader;
 mod ronin_loader;

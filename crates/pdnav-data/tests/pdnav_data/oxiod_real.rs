@@ -5,7 +5,7 @@
 //! agree with the rotated gyro; the calibration is the 150-180 degree rotation and few-sample lag
 //! the reference measurements found.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::Vector3;
 use pdnav_core::geometry::{integrate_velocity, Integrator};
@@ -15,29 +15,11 @@ use pdnav_data::rest::RestDetector;
 use pdnav_data::windows::{device_heading, Window, WindowConfig, WindowFrame};
 use pdnav_data::{CalibrationMethod, LoadOptions, OrientationSource, Recording, RepairKind};
 
+use crate::real_data::{assert_gravity_up, median, oxiod_imu_files};
+
 /// The tolerance on each axis of the mean world-frame specific force (m/s²).
 const GRAVITY_TOLERANCE: f64 = 0.35;
 const G: f64 = 9.81;
-
-fn imu_files(root: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![root.join("oxiod")];
-    while let Some(dir) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if pdnav_data::loaders::detect::oxiod_partner(&p).is_some() {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
-}
 
 fn load(imu: &Path, source: OrientationSource) -> Recording {
     let options = LoadOptions {
@@ -54,11 +36,6 @@ fn path_length(p: &[Vector3<f64>], step: usize) -> f64 {
     sub.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
 }
 
-fn median(mut x: Vec<f64>) -> f64 {
-    let mid = x.len() / 2;
-    *x.select_nth_unstable_by(mid, f64::total_cmp).1
-}
-
 #[test]
 fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
     let Some(root) =
@@ -66,7 +43,7 @@ fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
     else {
         return;
     };
-    let files = imu_files(&root);
+    let files = oxiod_imu_files(&root);
     assert!(!files.is_empty(), "no OxIOD pairs under {}", root.display());
     for imu in &files {
         let rec = load(imu, OrientationSource::GroundTruth);
@@ -125,13 +102,7 @@ fn every_real_oxiod_recording_calibrates_and_labels_correctly() {
             fit.lag_samples,
             fit.median_residual_rad_s
         );
-        for axis in 0..3 {
-            let want = [0.0, 0.0, G][axis];
-            assert!(
-                (f[axis] - want).abs() <= GRAVITY_TOLERANCE,
-                "{name}: mean world specific force {f:?}"
-            );
-        }
+        assert_gravity_up(&f, GRAVITY_TOLERANCE, name);
         // The Vicon world is levelled onto gravity (loaders/levelling.rs): the mean world
         // specific force has no horizontal part left (before levelling: −0.12 m/s² on x in
         // every recording, a 0.7° tilt).
@@ -169,7 +140,7 @@ fn device_orientation_source_puts_gravity_on_z() {
     let Some(root) = shared_data_or_skip("device_orientation_source_puts_gravity_on_z") else {
         return;
     };
-    for imu in imu_files(&root) {
+    for imu in oxiod_imu_files(&root) {
         let rec = load(&imu, OrientationSource::Device);
         assert_eq!(rec.orientation_source, OrientationSource::Device);
         let f = rec.mean_world_specific_force();
@@ -216,7 +187,7 @@ fn device_source_labels_follow_the_drifting_device_heading() {
         return;
     };
     let mut drifted = 0;
-    for imu in imu_files(&root) {
+    for imu in oxiod_imu_files(&root) {
         let rec = load(&imu, OrientationSource::Device);
         let name = &rec.metadata.sequence;
         let v = rec.labels_in_input_frame().unwrap().velocity;
@@ -285,7 +256,7 @@ fn heading_frame_holds_the_direction_of_motion_still() {
     else {
         return;
     };
-    for imu in imu_files(&root) {
+    for imu in oxiod_imu_files(&root) {
         let rec = load(&imu, OrientationSource::Device);
         let world = direction_steadiness(&rec, WindowFrame::World);
         let heading = direction_steadiness(&rec, WindowFrame::Heading);
@@ -307,7 +278,7 @@ fn rest_detector_finds_the_seconds_at_rest_and_nothing_else() {
         return;
     };
     let (mut rest, mut found, mut moving, mut false_rest) = (0usize, 0usize, 0usize, 0usize);
-    for imu in imu_files(&root) {
+    for imu in oxiod_imu_files(&root) {
         let rec = load(&imu, OrientationSource::Device);
         let mask = RestDetector::default().mask(&rec);
         let v = &rec.ground_truth.as_ref().unwrap().velocity;

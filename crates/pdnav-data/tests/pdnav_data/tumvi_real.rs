@@ -13,6 +13,8 @@ use pdnav_core::trajectory::yaw;
 use pdnav_data::loaders::{detect, tumvi, Format};
 use pdnav_data::{LoadOptions, OrientationSource, Recording, RepairKind, RECORDING_RATE_HZ};
 
+use crate::real_data::{assert_gravity_up, median};
+
 const ROOMS: [&str; 4] = ["room1", "room2", "room3", "room4"];
 const MOCAP: &str = "mav0/mocap0/data.csv";
 const IMU: &str = "mav0/imu0/data.csv";
@@ -31,11 +33,6 @@ fn rooms(test: &str) -> Option<Vec<(&'static str, PathBuf)>> {
         return None;
     }
     Some(found)
-}
-
-fn median(mut x: Vec<f64>) -> f64 {
-    let mid = x.len() / 2;
-    *x.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// Median of |ω_label − R ω_gyro| and the rms of the label (rad/s).
@@ -138,10 +135,7 @@ fn real_tumvi_rooms_load_with_gravity_up_and_the_gyro_matching_the_motion_captur
 
         // Gravity: the motion capture's world is z up and its pose is the IMU's.
         let f = rec.mean_world_specific_force();
-        for axis in 0..3 {
-            let want = [0.0, 0.0, 9.81][axis];
-            assert!((f[axis] - want).abs() <= GRAVITY_TOLERANCE, "{room}: {f:?}");
-        }
+        assert_gravity_up(&f, GRAVITY_TOLERANCE, room);
         // The gyro, rotated by the motion capture, is its angular velocity.
         let (med, rms) = gyro_residual(&rec);
         assert!(
@@ -445,10 +439,7 @@ fn real_tumvi_device_source_is_gravity_aligned() {
         let rec = tumvi::load(&seq, &options).unwrap();
         assert_eq!(rec.orientation_source, OrientationSource::Device);
         let f = rec.mean_world_specific_force();
-        for axis in 0..3 {
-            let want = [0.0, 0.0, 9.81][axis];
-            assert!((f[axis] - want).abs() <= GRAVITY_TOLERANCE, "{room}: {f:?}");
-        }
+        assert_gravity_up(&f, GRAVITY_TOLERANCE, room);
         let gt = rec.ground_truth.as_ref().unwrap();
         let offsets: Vec<String> = (0..=10)
             .map(|i| {
