@@ -4,8 +4,8 @@
 //!
 //! A Mahony-type complementary filter. With the estimated up direction in the device frame
 //! `v = q⁻¹ ẑ` and the measured one `â = f / |f|` (the specific force points up at rest), the
-//! tilt error `e = w (â × v)` corrects the body rate, `ω = ω_gyro − b̂ + k_p e`, and, while the
-//! device is quiet, teaches the horizontal gyro bias, `ḃ̂ = −k_i e`. The accelerometer's weight
+//! tilt error `e = w (â × v)` corrects the body rate, `ω = ω_gyro − b̂ + k_p e`, and teaches the
+//! horizontal gyro bias, `ḃ̂ = −k_i e`, fast while the device is quiet and slowly while it moves. The accelerometer's weight
 //! `w` falls to 0 as the recent mean of `| |f| − g |` or of the rotation rate grows, and is 0 for
 //! a sample whose `| |f| − g |` alone is large, so that turning, swinging or accelerating devices
 //! (whose specific force is not gravity) do not tilt the estimate. The correction axis is
@@ -42,6 +42,8 @@ use crate::rest::RestDetector;
 
 /// Standard gravity (m/s²).
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;
+/// Time constants of the recent means after which they count as settled (e^−3 of the start left).
+const SETTLED_ACTIVITY_TIMES: f64 = 3.0;
 
 /// The filter's gains and gates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,6 +68,10 @@ pub struct AttitudeConfig {
     pub quiet_weight: f64,
     pub quiet_accel_m_s2: f64,
     pub quiet_rate_rad_s: f64,
+    /// Gyro bias learning gain (rad/s² per rad of weighted tilt error) while the device moves:
+    /// where it never rests or quiets down (a phone carried through a whole recording), a
+    /// horizontal bias `b` would otherwise hold a tilt of `b / (k_p w)`.
+    pub moving_bias_gain_per_s2: f64,
     /// Rest detection for [`estimate_attitude`]: the bias starts at the mean gyro over every
     /// sample at rest and follows the gyro at each rest. `None`: no rest, the bias starts at 0.
     pub rest: Option<RestConfig>,
@@ -94,6 +100,7 @@ impl Default for AttitudeConfig {
             quiet_weight: 0.8,
             quiet_accel_m_s2: 0.5,
             quiet_rate_rad_s: 0.2,
+            moving_bias_gain_per_s2: 0.001,
             rest: Some(RestConfig::default()),
             rest_bias_time_s: 2.0,
             initial_tilt_s: 0.5,
@@ -106,11 +113,12 @@ impl Default for AttitudeConfig {
 impl AttitudeConfig {
     /// A phone's own fusion as the simulator fakes it (the game rotation vector): the default
     /// gains, but the horizontal gyro bias learned through the integral term only (no rest
-    /// detection, so the vertical bias drifts the heading as a consumer phone's does), no
-    /// per-sample gate and no magnetometer.
+    /// detection, so the vertical bias drifts the heading as a consumer phone's does) and only
+    /// while quiet, no per-sample gate and no magnetometer.
     pub fn game_rotation_vector(gravity_m_s2: f64) -> AttitudeConfig {
         AttitudeConfig {
             sample_accel_gate_m_s2: f64::INFINITY,
+            moving_bias_gain_per_s2: 0.0,
             rest: None,
             magnetometer: None,
             gravity_m_s2,
@@ -281,6 +289,9 @@ pub struct AttitudeFilter {
     /// Recent means of `| |f| − g |` and of the rotation rate.
     acceleration: f64,
     rotation: f64,
+    /// Seconds filtered so far: the recent means start at 0, so the weight is not trusted to
+    /// teach the bias while moving until they have settled.
+    elapsed_s: f64,
     magnet: MagnetState,
 }
 
@@ -309,6 +320,7 @@ impl AttitudeFilter {
             bias: Vector3::zeros(),
             acceleration: 0.0,
             rotation: 0.0,
+            elapsed_s: 0.0,
             magnet: MagnetState::default(),
         }
     }
@@ -358,6 +370,7 @@ impl AttitudeFilter {
         // Predict with the gyro, then compare the prediction with this sample's measurements.
         self.q *= UnitQuaternion::from_scaled_axis(rate * dt_s);
         let smoothing = (dt_s / c.activity_time_s).min(1.0);
+        self.elapsed_s += dt_s;
         self.acceleration += (deviation - self.acceleration) * smoothing;
         self.rotation += (spin - self.rotation) * smoothing;
         let weight = if deviation <= c.sample_accel_gate_m_s2 {
@@ -376,6 +389,9 @@ impl AttitudeFilter {
                 && spin < c.quiet_rate_rad_s
             {
                 self.bias -= error * (c.bias_gain_per_s2 * dt_s);
+            } else if !sample.at_rest && self.elapsed_s > SETTLED_ACTIVITY_TIMES * c.activity_time_s
+            {
+                self.bias -= error * (c.moving_bias_gain_per_s2 * dt_s);
             }
             correction += error * c.tilt_gain_per_s;
         }

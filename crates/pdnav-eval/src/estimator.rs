@@ -1,5 +1,5 @@
 //! The estimator interface: anything that turns a recording into motion. PD, its regression
-//! ablation, standing still, the ground-truth labels (and later every baseline) implement
+//! ablation, every baseline network, standing still and the ground-truth labels implement
 //! [`MotionEstimator`]; inference, evaluation and the report know nothing else about them.
 //!
 //! An estimator predicts either dense motion (a world-frame velocity and angular velocity per

@@ -1,11 +1,11 @@
 //! pdnav-eval: inference and evaluation over one estimator interface.
 //!
 //! Data flows one way through these modules: an [`estimator::MotionEstimator`] (PD, its
-//! regression ablation, standing still, the ground-truth labels: [`estimators`]) predicts a
-//! recording, using the harness's [`windowing`] if it is a windowed network; [`stitching`] makes
-//! one velocity per sample of it; [`inference`] adds the zero-velocity update and writes files;
-//! [`integration`] makes the trajectory; [`scoring`] turns it into metrics; [`evaluation`]
-//! collects every estimator's runs into the report (`pdnav-report`).
+//! regression ablation, the baselines, standing still, the ground-truth labels: [`estimators`])
+//! predicts a recording, using the harness's [`windowing`] if it is a windowed network;
+//! [`stitching`] makes one velocity per sample of it; [`inference`] adds the zero-velocity
+//! update and writes files; [`integration`] makes the trajectory; [`scoring`] turns it into
+//! metrics; [`evaluation`] collects every estimator's runs into the report (`pdnav-report`).
 
 pub mod error;
 pub mod estimator;

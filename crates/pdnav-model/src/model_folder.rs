@@ -59,6 +59,8 @@ pub enum ModelKind {
     Pd,
     /// A pre-trained spectral VAE (PD's encoder starts from it; not an estimator).
     Vae,
+    /// A baseline network of pdnav-baselines (IoNet, RoNIN, TLIO, LLIO).
+    Baseline,
 }
 
 impl ModelKind {

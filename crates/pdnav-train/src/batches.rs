@@ -12,12 +12,13 @@ use pdnav_data::prompt::{
     Profile, PromptSampler, PromptTemplate, TrainingPrompts, VariantWeighting,
 };
 use pdnav_data::windows::{
-    SensorAugmentation, Tiling, Window, WindowConfig, YawAugmentation, CHANNELS, TEST_STRIDE,
+    SensorAugmentation, Tiling, Window, WindowConfig, WindowSpan, YawAugmentation, CHANNELS,
+    TEST_STRIDE,
 };
 use pdnav_data::Metadata;
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 
 use crate::config::DataConfig;
 use crate::seed::{derive_seed, Stream};
@@ -72,16 +73,20 @@ impl SampleBatch {
     }
 }
 
-/// The training windows (stride `[data] stride`), each recording's prompt variants, and the
-/// augmentation settings.
+/// The training windows (stride `[data] stride`) as spans with the margin that random offsets
+/// and time stretch draw from, each recording's prompt variants, and the augmentation settings.
 #[derive(Debug, Clone)]
 pub struct TrainingSet {
-    windows: Vec<Window>,
+    spans: Vec<WindowSpan>,
+    /// An epoch's entries: span indices, a span repeated for windows at rest and source weights.
+    entries: Vec<usize>,
     /// Per recording (the windows' `sequence` index).
     prompts: Vec<TrainingPrompts>,
     /// Per recording, for the "unknown" average over profiles.
     metadata: Vec<Arc<Metadata>>,
     yaw_augmentation: bool,
+    random_offsets: bool,
+    time_stretch: f64,
     sensor: SensorAugmentation,
     weighting: VariantWeighting,
 }
@@ -93,7 +98,9 @@ impl TrainingSet {
             stride: data.stride,
             tiling: Tiling::Authors,
         };
-        let mut windows = Vec::new();
+        let margin = data.span_margin();
+        let mut spans = Vec::new();
+        let mut entries = Vec::new();
         let mut prompts = Vec::new();
         let mut metadata = Vec::new();
         for (i, r) in recordings.iter().enumerate() {
@@ -103,12 +110,23 @@ impl TrainingSet {
                     r.path.display()
                 )));
             }
-            let mut cut = Window::from_recording(&r.recording, i, &config)?;
-            data.frame.apply(&mut cut, &r.recording);
-            for w in cut {
-                let rest = if w.is_at_rest() { data.rest_repeat } else { 1 };
-                let copies = rest * data.sources.get(r.source).map_or(1, |s| s.weight);
-                windows.extend(std::iter::repeat_n(w, copies));
+            let starts: Vec<usize> = config
+                .tiles(r.recording.len())
+                .map_err(|e| Error::invalid(format!("{}: {e}", r.path.display())))?
+                .iter()
+                .map(|t| t.start)
+                .collect();
+            let weight = data.sources.get(r.source).map_or(1, |s| s.weight);
+            for span in
+                WindowSpan::cut_all(&r.recording, i, &starts, data.window, margin, data.frame)?
+            {
+                let rest = if span.nominal().is_at_rest() {
+                    data.rest_repeat
+                } else {
+                    1
+                };
+                entries.extend(std::iter::repeat_n(spans.len(), rest * weight));
+                spans.push(span);
             }
             prompts.push(TrainingPrompts::from_metadata(
                 &r.recording.metadata,
@@ -116,7 +134,7 @@ impl TrainingSet {
             ));
             metadata.push(Arc::new(r.recording.metadata.clone()));
         }
-        if windows.is_empty() {
+        if entries.is_empty() {
             return Err(Error::invalid(format!(
                 "the training split holds no {}-sample window ({} recordings)",
                 data.window,
@@ -124,25 +142,33 @@ impl TrainingSet {
             )));
         }
         Ok(TrainingSet {
-            windows,
+            spans,
+            entries,
             prompts,
             metadata,
             yaw_augmentation: data.yaw_augmentation,
+            random_offsets: data.random_offsets,
+            time_stretch: data.time_stretch,
             sensor: data.augmentation,
             weighting: data.prompt_weighting,
         })
     }
 
+    /// Windows per epoch (repeats included).
     pub fn len(&self) -> usize {
-        self.windows.len()
+        self.entries.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.windows.is_empty()
+        self.entries.is_empty()
     }
 
-    pub fn windows(&self) -> &[Window] {
-        &self.windows
+    /// An epoch's windows as cut (no offset, stretch or augmentation), repeats included.
+    pub fn nominal_windows(&self) -> Vec<Window> {
+        self.entries
+            .iter()
+            .map(|&i| self.spans[i].nominal())
+            .collect()
     }
 
     pub fn metadata(&self) -> impl Iterator<Item = &Metadata> {
@@ -151,16 +177,16 @@ impl TrainingSet {
 
     /// Batches per epoch (the last one may be smaller).
     pub fn batches_per_epoch(&self, batch: usize) -> usize {
-        self.windows.len().div_ceil(batch.max(1))
+        self.entries.len().div_ceil(batch.max(1))
     }
 
     /// The batch of optimiser step `step`: epoch `step / batches_per_epoch` visits the windows
-    /// in an order drawn from (`seed`, epoch); yaw, sensor errors and prompts are drawn from
-    /// (`seed`, step).
+    /// in an order drawn from (`seed`, epoch); offsets, stretches, yaw, sensor errors and prompts
+    /// are drawn from (`seed`, step).
     pub fn batch(&self, seed: u64, step: usize, batch: usize) -> Result<SampleBatch> {
         let per_epoch = self.batches_per_epoch(batch);
         let (epoch, position) = (step / per_epoch, step % per_epoch);
-        let mut order: Vec<usize> = (0..self.windows.len()).collect();
+        let mut order: Vec<usize> = (0..self.entries.len()).collect();
         order.shuffle(&mut StdRng::seed_from_u64(derive_seed(
             seed,
             Stream::WindowOrder,
@@ -172,12 +198,23 @@ impl TrainingSet {
             self.weighting,
             derive_seed(seed, Stream::Prompt, step as u64),
         );
+        let mut excerpt = StdRng::seed_from_u64(derive_seed(seed, Stream::Excerpt, step as u64));
         let sensor_seed = derive_seed(seed, Stream::Sensor, step as u64);
         let augmented: Vec<(Window, String)> = chosen
             .iter()
             .enumerate()
             .map(|(k, &i)| {
-                let mut w = self.windows[i].clone();
+                let offset = if self.random_offsets {
+                    excerpt.random_range(0.0..=1.0)
+                } else {
+                    0.0
+                };
+                let speed = if self.time_stretch > 0.0 {
+                    1.0 + excerpt.random_range(-self.time_stretch..=self.time_stretch)
+                } else {
+                    1.0
+                };
+                let mut w = self.spans[self.entries[i]].draw(offset, speed);
                 if self.yaw_augmentation {
                     yaw.apply(&mut w);
                 }
@@ -290,10 +327,53 @@ mod tests {
         let mut data =
             DataConfig::with_sources(vec![SourceConfig::new(SourceKind::Simulator, "sim")]);
         let once = TrainingSet::new(&recordings, &data).unwrap();
-        let at_rest = once.windows().iter().filter(|w| w.is_at_rest()).count();
+        let at_rest = once
+            .nominal_windows()
+            .iter()
+            .filter(|w| w.is_at_rest())
+            .count();
         assert!(at_rest >= 7, "{at_rest} windows at rest");
         data.rest_repeat = 3;
         let thrice = TrainingSet::new(&recordings, &data).unwrap();
         assert_eq!(thrice.len(), once.len() + 2 * at_rest);
+    }
+
+    #[test]
+    fn offsets_and_stretch_are_drawn_per_step_and_repeat_on_resume() {
+        let d = tempfile::tempdir().unwrap();
+        let sim = SimulationConfig {
+            minutes: 0.5,
+            sequence_minutes: 0.5,
+            ..SimulationConfig::default()
+        };
+        let report = simulate_dataset(&sim, d.path(), &mut |_| {}).unwrap();
+        let path = writer::sequence_dir(d.path(), &report.manifest.sequences[0].spec.name);
+        let recording = pdnav_data::load(&path, None, &pdnav_data::LoadOptions::default()).unwrap();
+        let recordings = [SourcedRecording {
+            source: 0,
+            dataset: "Simulated".into(),
+            path,
+            recording,
+        }];
+        let mut data =
+            DataConfig::with_sources(vec![SourceConfig::new(SourceKind::Simulator, "sim")]);
+        data.yaw_augmentation = false;
+        let plain = TrainingSet::new(&recordings, &data).unwrap();
+        data.random_offsets = true;
+        data.time_stretch = 0.2;
+        let drawn = TrainingSet::new(&recordings, &data).unwrap();
+        assert_eq!(drawn.len(), plain.len());
+        let a = drawn.batch(7, 3, 8).unwrap();
+        assert_eq!(a, drawn.batch(7, 3, 8).unwrap());
+        let base = plain.batch(7, 3, 8).unwrap();
+        assert_ne!(a.imu, base.imu);
+        // The vertical rate and velocity stay within the stretch of the recording's range.
+        let peak = |v: &[f32]| v.iter().fold(0.0_f32, |m, x| m.max(x.abs()));
+        let n = a.length;
+        for k in 0..a.size {
+            let window = &a.target[k * 6 * n..(k + 1) * 6 * n];
+            assert!(peak(window) <= 1.2 * peak(&base.target) + 0.5);
+        }
+        assert_ne!(drawn.batch(7, 4, 8).unwrap().imu, a.imu);
     }
 }

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 
 use pdnav_data::prompt::{PromptTemplate, VariantWeighting};
 use pdnav_data::sources::SourceConfig;
-use pdnav_data::windows::{SensorAugmentation, WindowFrame, TRAIN_STRIDE, WINDOW_LENGTH};
+use pdnav_data::windows::{
+    SensorAugmentation, WindowFrame, MAX_TIME_STRETCH, TRAIN_STRIDE, WINDOW_LENGTH,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::grad_clip::ClipScope;
@@ -125,6 +127,15 @@ pub struct DataConfig {
     /// The paper's random yaw ("North-East rotation") augmentation of training windows.
     #[serde(default = "yes")]
     pub yaw_augmentation: bool,
+    /// Each training window starts at a random offset within its stride, drawn per step
+    /// (`pdnav_data::windows::WindowSpan`), rather than always on the stride's grid.
+    #[serde(default)]
+    pub random_offsets: bool,
+    /// Gait-speed time stretch: each training window plays its recording `1 ± time_stretch`
+    /// times as fast (uniform, per step), its velocity and rates scaled alike (0: off; at most
+    /// `pdnav_data::windows::MAX_TIME_STRETCH`).
+    #[serde(default)]
+    pub time_stretch: f64,
     /// The frame of the windows: the paper's world frame, or the device's heading frame
     /// (`pdnav_data::windows::WindowFrame`; needs `yaw_augmentation = false`).
     #[serde(default)]
@@ -181,6 +192,8 @@ impl DataConfig {
             window: default_window(),
             stride: default_stride(),
             yaw_augmentation: true,
+            random_offsets: false,
+            time_stretch: 0.0,
             frame: WindowFrame::World,
             rest_repeat: 1,
             standardization: StandardizationChoice::default(),
@@ -189,6 +202,18 @@ impl DataConfig {
             max_val_windows: default_max_val_windows(),
             augmentation: SensorAugmentation::default(),
         }
+    }
+
+    /// Samples a training span holds beyond its window: room for an offset within the stride and
+    /// for the fastest playback, which reads the most samples.
+    pub fn span_margin(&self) -> usize {
+        let offsets = if self.random_offsets {
+            self.stride.saturating_sub(1)
+        } else {
+            0
+        };
+        let stretch = (self.time_stretch * self.window.saturating_sub(1) as f64).ceil() as usize;
+        offsets + stretch
     }
 
     fn validate(&self) -> Result<()> {
@@ -208,6 +233,13 @@ impl DataConfig {
                 "[data] frame = \"heading\" with yaw_augmentation = true: the random yaw would undo \
                  the heading frame; set yaw_augmentation = false",
             ));
+        }
+        if !(self.time_stretch.is_finite() && (0.0..=MAX_TIME_STRETCH).contains(&self.time_stretch))
+        {
+            return Err(Error::invalid(format!(
+                "[data] time_stretch = {}: must be between 0 and {MAX_TIME_STRETCH}",
+                self.time_stretch
+            )));
         }
         if self.stride == 0 || self.max_val_windows == 0 || self.rest_repeat == 0 {
             return Err(Error::invalid(
@@ -509,6 +541,29 @@ sources = [{ kind = "oxiod", root = "ox" }]
         let heading = heading.replace("[data]", "[data]\nyaw_augmentation = false");
         let c = RunConfig::parse(&heading, Path::new("r.toml")).unwrap();
         assert_eq!(c.data.frame, WindowFrame::Heading);
+        let stretch = MINIMAL.replace("[data]", "[data]\ntime_stretch = 0.7");
+        let e = RunConfig::parse(&stretch, Path::new("r.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("time_stretch = 0.7"), "{e}");
+    }
+
+    #[test]
+    fn spans_hold_room_for_offsets_and_the_fastest_playback() {
+        let text = MINIMAL.replace(
+            "[data]",
+            "[data]\nrandom_offsets = true\ntime_stretch = 0.2",
+        );
+        let c = RunConfig::parse(&text, Path::new("r.toml")).unwrap();
+        // An offset of up to 32 samples, then 99 gaps at up to 1.2 samples each: 119 samples.
+        assert_eq!(c.data.span_margin(), 32 + 20);
+        assert_eq!(
+            RunConfig::parse(MINIMAL, Path::new("r.toml"))
+                .unwrap()
+                .data
+                .span_margin(),
+            0
+        );
     }
 
     #[test]

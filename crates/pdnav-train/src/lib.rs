@@ -9,6 +9,7 @@
 //! The training loop is hand-written: burn-train's `Learner` has no resumable schedule state,
 //! per-stream derived seeds or the validation the paper's selection needs.
 
+pub mod baseline_task;
 pub mod batches;
 pub mod checkpoint;
 pub mod config;

@@ -5,11 +5,13 @@
 //! model's `config.json` can be changed from the run's TOML, and a key the preset does not have is
 //! an error naming its full path (`model.overrides.unet.blok_out_channels`).
 
-use pdnav_data::windows::{Standardization as DataStandardization, Window, PAPER_STD_SCALING};
+use pdnav_baselines::{BaselineConfig, BaselinePreset};
+use pdnav_data::windows::{Standardization as DataStandardization, PAPER_STD_SCALING};
 use pdnav_model::pedestrian_diffusion::PdConfig;
 use pdnav_model::spectra::Standardization;
 use serde_json::Value;
 
+use crate::batches::TrainingSet;
 use crate::config::{ModelConfig, ObjectiveChoice, StandardizationChoice};
 use crate::{Error, Result};
 
@@ -34,20 +36,51 @@ pub fn resolve(model: &ModelConfig, standardization: Standardization) -> Result<
     Ok(config)
 }
 
-/// The divisors `[data] standardization` asks for: the paper's, or those of `windows`.
-pub fn standardization<'a>(
+/// The divisors `[data] standardization` asks for: the paper's, or those of the training set's
+/// windows as cut.
+pub fn standardization(
     choice: StandardizationChoice,
-    windows: impl IntoIterator<Item = &'a Window>,
+    train_set: &TrainingSet,
 ) -> Result<Standardization> {
     Ok(match choice {
         StandardizationChoice::Paper => Standardization::paper(),
         StandardizationChoice::Dataset => DataStandardization::from_windows(
-            windows,
+            &train_set.nominal_windows(),
             &pdnav_core::signal::Stft::paper(),
             PAPER_STD_SCALING,
         )?
         .into(),
     })
+}
+
+/// The baseline of `[model]`: a `pdnav_baselines` preset (`tlio-pd`, ...) with its overrides
+/// (keys of the baseline's `config.json`).
+pub fn resolve_baseline(model: &ModelConfig) -> Result<BaselineConfig> {
+    let mut config = BaselinePreset::by_name(&model.preset)?.config();
+    if model.objective != ObjectiveChoice::Diffusion {
+        return Err(Error::invalid(format!(
+            "[model] objective applies to PD only; baseline '{}' has its own loss",
+            model.preset
+        )));
+    }
+    if !model.overrides.is_empty() {
+        let mut value = serde_json::to_value(&config).map_err(|e| {
+            Error::invalid(format!("cannot serialise baseline '{}': {e}", config.name))
+        })?;
+        let overrides = serde_json::to_value(&model.overrides)
+            .map_err(|e| Error::invalid(format!("[model] overrides: {e}")))?;
+        merge(&mut value, &overrides, "model.overrides")?;
+        config = serde_json::from_value(value).map_err(|e| {
+            Error::invalid(format!("[model] overrides give an invalid baseline: {e}"))
+        })?;
+    }
+    config.validate()?;
+    Ok(config)
+}
+
+/// Whether `[model] preset` names a baseline rather than a PD preset.
+pub fn is_baseline(model: &ModelConfig) -> bool {
+    BaselinePreset::by_name(&model.preset).is_ok()
 }
 
 /// Replaces the leaves of `base` named in `overrides`; tables merge recursively.

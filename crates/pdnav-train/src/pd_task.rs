@@ -79,6 +79,7 @@ impl Task for PdTask {
         &mut self,
         model: &PedestrianDiffusion,
         batch: &SampleBatch,
+        _epoch: usize,
         seed: u64,
         device: &Device,
     ) -> Result<StepLoss> {

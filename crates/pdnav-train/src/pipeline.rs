@@ -1,4 +1,5 @@
-//! `pdnav train vae` and `pdnav train pd`: from a [`RunConfig`] to a trained run folder.
+//! `pdnav train vae`, `pdnav train pd` and `pdnav train baseline`: from a [`RunConfig`] to a
+//! trained run folder.
 //!
 //! Both load the configured sources (simulating a simulator source first), cut the windows,
 //! resolve the model and hand a [`Task`](crate::trainer::Task) to the training loop. The VAE run
@@ -8,11 +9,14 @@
 use std::path::{Path, PathBuf};
 
 use burn::prelude::*;
+use pdnav_baselines::{BaselineConfig, InputFrame, InputView};
 use pdnav_data::prompt::{all_profiles, ProfileSet};
+use pdnav_data::windows::{SensorAugmentation, WindowFrame};
 use pdnav_data::OrientationSource;
 use pdnav_model::pedestrian_diffusion::PdConfig;
 use pdnav_model::vae::VaeEncoder;
 
+use crate::baseline_task::{BaselineTask, WINDOW_RATE_HZ};
 use crate::batches::{SampleBatch, TrainingSet, ValidationSet};
 use crate::config::RunConfig;
 use crate::trainer::{train, TrainOptions, TrainOutcome};
@@ -114,7 +118,7 @@ pub fn prepare_data(config: &RunConfig, batch: usize, verbose: bool) -> Result<P
 /// The model of the run (the preset, its overrides and the standardisation).
 pub fn run_model(config: &RunConfig, data: &PreparedData) -> Result<PdConfig> {
     let standardization =
-        model_config::standardization(config.data.standardization, data.train_set.windows())?;
+        model_config::standardization(config.data.standardization, &data.train_set)?;
     model_config::resolve(&config.model, standardization)
 }
 
@@ -165,6 +169,75 @@ pub fn train_pd(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> R
     )?;
     Ok(report(run_dir.to_path_buf(), outcome, &data, name))
 }
+
+/// Trains the baseline `[model] preset` names into `run_dir`, on windows cut for it: the
+/// preset's window (at 100 Hz) and training stride, the world frame with the preset's random yaw,
+/// its start jitter as random offsets, and TLIO's bias and gravity perturbations where its
+/// recipe has them and `[data.augmentation]` sets none.
+pub fn train_baseline(
+    config: &RunConfig,
+    run_dir: &Path,
+    options: &TrainOptions,
+) -> Result<TrainReport> {
+    let baseline = model_config::resolve_baseline(&config.model)?;
+    let data_config = baseline_data(config, &baseline)?;
+    start_run(config, run_dir, options.resume)?;
+    let data = prepare_data(&data_config, config.train.batch, options.progress)?;
+    let info = training_info(&data_config, &data);
+    let name = baseline.name.clone();
+    let mut task = BaselineTask::new(baseline, info)?;
+    let outcome = train(
+        &mut task,
+        &data.train_set,
+        &data.val_batches,
+        &config.train,
+        run_dir,
+        options,
+    )?;
+    Ok(report(run_dir.to_path_buf(), outcome, &data, name))
+}
+
+/// The run configuration whose `[data]` cuts the windows `baseline` takes.
+fn baseline_data(config: &RunConfig, baseline: &BaselineConfig) -> Result<RunConfig> {
+    let input = &baseline.input;
+    if input.frame == InputFrame::Body {
+        return Err(Error::invalid(format!(
+            "baseline '{}' reads the device (body) frame, which pdnav's training windows do not              carry yet; train a world-frame preset (its `-pd` port)",
+            baseline.name
+        )));
+    }
+    if config.data.frame != WindowFrame::World {
+        return Err(Error::invalid(format!(
+            "[data] frame = \"{}\": baselines take the world frame (their random yaw is the \
+             preset's)",
+            config.data.frame
+        )));
+    }
+    let view = InputView::new(input, WINDOW_RATE_HZ)?;
+    let mut derived = config.clone();
+    let data = &mut derived.data;
+    data.window = view.source_window();
+    data.stride =
+        ((input.train_stride as f64 * WINDOW_RATE_HZ / input.rate_hz).round() as usize).max(1);
+    data.yaw_augmentation = baseline.recipe.augmentation.random_yaw;
+    data.random_offsets |= baseline.recipe.augmentation.start_shift.is_some();
+    if baseline.recipe.augmentation.imu_perturbation && !data.augmentation.is_active() {
+        data.augmentation = TLIO_PERTURBATION;
+    }
+    Ok(derived)
+}
+
+/// TLIO's training perturbations (baselines.md §6.1): per-window biases of up to 0.05 rad/s and
+/// 0.2 m/s², and a gravity tilt of up to 5° that leaves the target as it is.
+const TLIO_PERTURBATION: SensorAugmentation = SensorAugmentation {
+    tilt_deg: 5.0,
+    accel_bias: 0.2,
+    gyro_bias: 0.05,
+    accel_scale: 0.0,
+    gyro_scale: 0.0,
+    accel_noise: 0.0,
+    gyro_noise: 0.0,
+};
 
 /// What a PD checkpoint records of its training data.
 pub fn training_info(config: &RunConfig, data: &PreparedData) -> TrainingInfo {

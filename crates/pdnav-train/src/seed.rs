@@ -18,6 +18,8 @@ pub enum Stream {
     Sampling = 6,
     /// Sensor-error augmentation of the training windows.
     Sensor = 7,
+    /// Random window offsets and time stretch of the training windows.
+    Excerpt = 8,
 }
 
 /// A seed for (`seed`, `stream`, `index`), mixed with SplitMix64 so that neighbouring indices

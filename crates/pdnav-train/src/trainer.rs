@@ -53,11 +53,13 @@ pub trait Task {
     fn kind(&self) -> &'static str;
     /// A freshly initialised model on `device` (the autodiff device).
     fn init(&self, device: &Device) -> Result<Self::Model>;
-    /// The loss of a batch; all randomness must come from `seed`.
+    /// The loss of a batch of `epoch` (0-based, for losses that change with it); all
+    /// randomness must come from `seed`.
     fn loss(
         &mut self,
         model: &Self::Model,
         batch: &SampleBatch,
+        epoch: usize,
         seed: u64,
         device: &Device,
     ) -> Result<StepLoss>;
@@ -190,7 +192,7 @@ pub fn train<T: Task>(
         let batch = train.batch(config.seed, step, config.batch)?;
         let loss_seed = derive_seed(config.seed, Stream::Model, step as u64);
         device.seed(loss_seed);
-        let loss = task.loss(&model, &batch, loss_seed, &device)?;
+        let loss = task.loss(&model, &batch, step / per_epoch, loss_seed, &device)?;
         let value = scalar(&loss.total)?;
         if !value.is_finite() {
             return Err(Error::invalid(format!(

@@ -105,6 +105,7 @@ impl Task for VaeTask {
         &mut self,
         model: &VaeModel,
         batch: &SampleBatch,
+        _epoch: usize,
         _seed: u64,
         device: &Device,
     ) -> Result<StepLoss> {

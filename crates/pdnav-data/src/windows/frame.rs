@@ -49,9 +49,15 @@ impl WindowFrame {
     /// The rotation about world z (rad) that takes the world frame into this frame for the
     /// window of `length` samples starting at `start`.
     pub fn yaw(self, recording: &Recording, start: usize, length: usize) -> f64 {
+        self.yaw_at(recording, start + length / 2)
+    }
+
+    /// The rotation about world z (rad) into this frame for a window whose middle sample is
+    /// `sample`.
+    pub fn yaw_at(self, recording: &Recording, sample: usize) -> f64 {
         match self {
             WindowFrame::World => 0.0,
-            WindowFrame::Heading => -device_heading(&recording.orientation[start + length / 2]),
+            WindowFrame::Heading => -device_heading(&recording.orientation[sample]),
         }
     }
 

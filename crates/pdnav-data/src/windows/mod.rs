@@ -8,6 +8,8 @@
 //! * [`WindowFrame`]: the world frame (the paper's) or the device's heading frame;
 //! * [`YawAugmentation`]: the random rotation about world z applied to inputs and labels alike;
 //! * [`SensorAugmentation`]: a real phone's errors (attitude tilt, bias, scale, noise) on inputs;
+//! * [`WindowSpan`]: a training window with a margin, for random start offsets and gait-speed
+//!   time stretch drawn at batch time;
 //! * [`Standardization`]: the global divisors of the STFT (the paper's, or computed from a
 //!   training set);
 //! * [`Batch`]: windows stacked into flat `(B, 6, 100)` arrays.
@@ -16,6 +18,7 @@ mod batch;
 mod frame;
 mod rotation;
 mod sensor_augmentation;
+mod span;
 mod standardization;
 mod tiling;
 mod window;
@@ -25,6 +28,7 @@ pub use batch::Batch;
 pub use frame::{device_heading, WindowFrame};
 pub use rotation::{rotate_triplets, rotate_yaw};
 pub use sensor_augmentation::SensorAugmentation;
+pub use span::{WindowSpan, MAX_TIME_STRETCH};
 pub use standardization::{
     Standardization, PAPER_ACC_STD, PAPER_ANG_VEL_STD, PAPER_GYRO_STD, PAPER_STD_SCALING,
     PAPER_VEL_STD,

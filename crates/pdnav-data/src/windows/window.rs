@@ -133,7 +133,7 @@ impl Window {
 }
 
 /// Two vector series as `(6, n)` row-major f32: first's xyz, then second's xyz.
-fn channels(first: &[Vector3<f64>], second: &[Vector3<f64>]) -> Vec<f32> {
+pub(super) fn channels(first: &[Vector3<f64>], second: &[Vector3<f64>]) -> Vec<f32> {
     [first, second]
         .into_iter()
         .flat_map(|series| (0..AXES).flat_map(move |a| series.iter().map(move |v| v[a] as f32)))

@@ -2,6 +2,7 @@
 //! model folder as the estimator its `config.json` names.
 
 pub mod arkit;
+pub mod baseline;
 pub mod ground_truth_labels;
 pub mod pedestrian_diffusion;
 pub mod standing_still;
@@ -11,6 +12,7 @@ use std::path::Path;
 use pdnav_model::model_folder::{model_kind, resolve_model_dir, ModelKind, CONFIG_FILE};
 
 pub use arkit::{ArkitTrack, ARKIT};
+pub use baseline::BaselineEstimator;
 pub use ground_truth_labels::{GroundTruthLabels, GROUND_TRUTH_LABELS};
 pub use pedestrian_diffusion::PdEstimator;
 pub use standing_still::{StandingStill, STANDING_STILL};
@@ -23,12 +25,11 @@ pub fn load(path: &Path) -> Result<Box<dyn MotionEstimator>> {
     let dir = resolve_model_dir(path)?;
     Ok(match model_kind(&dir)? {
         ModelKind::Pd => Box::new(PdEstimator::load(&dir)?),
-        ModelKind::Vae => {
-            return Err(pdnav_core::Error::file(
-                &dir.join(CONFIG_FILE),
-                "holds a pre-trained VAE encoder, not an estimator: give a PD model folder",
-            )
-            .into())
-        }
+        ModelKind::Vae => return Err(pdnav_core::Error::file(
+            &dir.join(CONFIG_FILE),
+            "holds a pre-trained VAE encoder, not an estimator: give a PD or baseline model folder",
+        )
+        .into()),
+        ModelKind::Baseline => Box::new(BaselineEstimator::load(&dir)?),
     })
 }

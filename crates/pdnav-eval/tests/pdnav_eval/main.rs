@@ -1,6 +1,7 @@
 //! pdnav-eval's integration tests: one binary, one module per concern.
 
 mod arkit;
+mod baseline;
 mod errors;
 mod protocols;
 mod stitching;

@@ -20,8 +20,9 @@ use pdnav_eval::{DenseMotion, MotionEstimator, PredictRequest, PromptChoice};
 use pdnav_model::model_folder::TrainingInfo;
 use pdnav_model::pedestrian_diffusion::{save_pd, PdConfig, PedestrianDiffusion};
 
-/// A simulated recording cut to `n` samples (1234 leaves a partial last window).
-fn recording(dir: &Path) -> Recording {
+/// A simulated recording cut to 1234 samples, which leaves a partial last window (the baseline
+/// tests' too).
+pub fn recording(dir: &Path) -> Recording {
     let sim = SimulationConfig {
         minutes: 0.5,
         sequence_minutes: 0.5,

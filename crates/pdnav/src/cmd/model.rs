@@ -1,9 +1,11 @@
-//! `pdnav model summary`: parameters per part and FLOPs per window of a model configuration,
-//! counted from the configuration alone (no weights are read or initialised).
+//! `pdnav model summary`: parameters per part and FLOPs per window of a model configuration (a
+//! PD preset or a baseline preset), counted from the configuration alone (no weights are read or
+//! initialised).
 
 use std::path::PathBuf;
 
 use clap::ValueEnum;
+use pdnav_baselines::{BaselineConfig, BaselinePreset};
 use pdnav_model::pedestrian_diffusion::{Objective, ParameterCounts, PdConfig, WindowFlops};
 use pdnav_model::text::TextEncoderConfig;
 use serde_json::json;
@@ -25,7 +27,9 @@ pub enum ModelCommand {
 
 #[derive(clap::Args)]
 pub struct SummaryArgs {
-    /// Model configuration: paper, small or tiny (each also with the suffix -regression).
+    /// Model configuration: paper, small or tiny (each also with the suffix -regression), or a
+    /// baseline preset (ionet, ionet-pd, ronin-resnet, ronin-resnet-pd, ronin-lstm,
+    /// ronin-lstm-pd, ronin-tcn, ronin-tcn-pd, tlio, tlio-pd, llio).
     #[arg(long, default_value = "paper")]
     pub config: String,
     /// Text encoder: the configuration's own (embedded), frozen CLIP ViT-B/32 (counted from its
@@ -54,6 +58,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn summary(args: SummaryArgs) -> anyhow::Result<()> {
+    if let Ok(preset) = BaselinePreset::by_name(&args.config) {
+        if args.text.is_some() || args.clip_weights.is_some() {
+            anyhow::bail!("--text and --clip-weights apply to PD presets, not to a baseline");
+        }
+        return baseline_summary(&preset.config(), args.json);
+    }
     let mut config = PdConfig::by_name(&args.config)?;
     let text = match (args.text, &args.clip_weights) {
         (Some(TextChoice::Embedded), Some(_)) | (Some(TextChoice::None), Some(_)) => {
@@ -81,6 +91,50 @@ fn summary(args: SummaryArgs) -> anyhow::Result<()> {
     } else {
         print_table(&config, text, &counts, &flops);
     }
+    Ok(())
+}
+
+/// A baseline's parameters (network, loss) and FLOPs per window.
+fn baseline_summary(config: &BaselineConfig, json: bool) -> anyhow::Result<()> {
+    let counts = config.parameter_counts()?;
+    let flops = config.window_flops()?;
+    let input = &config.input;
+    if json {
+        let value = json!({
+            "config": config.name,
+            "kind": "baseline",
+            "network_params": counts.network,
+            "loss_params": counts.loss,
+            "total_params": counts.network,
+            "f32_bytes": counts.total * F32_BYTES,
+            "total_flops": flops,
+            "rate_hz": input.rate_hz,
+            "window": input.window,
+            "params_note": "total_params is the network's (PyTorch's count of the module, as the \
+                            papers give it); loss_params are the loss's own learnable weights",
+            "flops_note": "per window of the preset's input at batch 1 (FLOPs = 2 multiply-adds)",
+        });
+        println!("{}", serde_json::to_string_pretty(&value)?);
+        return Ok(());
+    }
+    println!("config           {} (baseline)", config.name);
+    println!(
+        "input            {} samples at {} Hz, {:?} frame",
+        input.window, input.rate_hz, input.frame
+    );
+    println!("parameters");
+    println!("  network        {:>12}", grouped(counts.network));
+    println!(
+        "  loss           {:>12}  (the loss's own learnable weights)",
+        grouped(counts.loss)
+    );
+    println!(
+        "  total          {:>12}  ({:.1} MB of f32 with the loss's)",
+        grouped(counts.network),
+        (counts.total * F32_BYTES) as f64 / 1e6
+    );
+    println!("FLOPs per window (batch 1)");
+    println!("  total          {:>9.3} G", flops as f64 / 1e9);
     Ok(())
 }
 

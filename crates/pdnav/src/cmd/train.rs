@@ -1,5 +1,6 @@
-//! `pdnav train vae|pd --config FILE.toml [--run DIR] [--resume]`: the VAE pre-training and PD
-//! training of a run configuration (see `pdnav_train::config`). The run folder holds the
+//! `pdnav train vae|pd|baseline --config FILE.toml [--run DIR] [--resume]`: the VAE
+//! pre-training, PD training and baseline training of a run configuration (see
+//! `pdnav_train::config`). The run folder holds the
 //! checkpoints (`checkpoints/last`, `checkpoints/best`), `metrics.jsonl` and the configuration
 //! (`run.toml`, `run.json`); Ctrl-C saves a checkpoint and ends with status 130 (so that
 //! `train vae && train pd` does not go on), and `--resume` continues from it.
@@ -8,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use pdnav_train::config::RunConfig;
-use pdnav_train::pipeline::{train_pd, train_vae, TrainReport};
+use pdnav_train::pipeline::{train_baseline, train_pd, train_vae, TrainReport};
 use pdnav_train::trainer::TrainOptions;
 
 #[derive(clap::Args)]
@@ -24,6 +25,17 @@ pub enum What {
     /// Train PedestrianDiffusion (or, with `[model] objective = "regression"`, its regression
     /// ablation); uses RUN/vae's encoder when it is there.
     Pd(RunArgs),
+    /// Train a baseline (`[model] preset` = ionet-pd, ronin-resnet(-pd), ronin-lstm(-pd),
+    /// ronin-tcn(-pd), tlio(-pd) or llio) on the same data, engine and validation metric.
+    Baseline(RunArgs),
+}
+
+/// Which training a command runs.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    Vae,
+    Pd,
+    Baseline,
 }
 
 #[derive(clap::Args)]
@@ -46,9 +58,10 @@ pub struct RunArgs {
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (run_args, vae) = match args.what {
-        What::Vae(a) => (a, true),
-        What::Pd(a) => (a, false),
+    let (run_args, stage) = match args.what {
+        What::Vae(a) => (a, Stage::Vae),
+        What::Pd(a) => (a, Stage::Pd),
+        What::Baseline(a) => (a, Stage::Baseline),
     };
     let config = RunConfig::load(&run_args.config)?;
     let run_dir = run_args
@@ -61,13 +74,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         stop_after: run_args.stop_after,
         cancel: Some(crate::cancel::flag()),
     };
-    let report = if vae {
-        train_vae(&config, &run_dir, &options)
-    } else {
-        train_pd(&config, &run_dir, &options)
+    let report = match stage {
+        Stage::Vae => train_vae(&config, &run_dir, &options),
+        Stage::Pd => train_pd(&config, &run_dir, &options),
+        Stage::Baseline => train_baseline(&config, &run_dir, &options),
     }
     .with_context(|| format!("training into {}", run_dir.display()))?;
-    print_report(&report, vae);
+    print_report(&report, stage == Stage::Vae);
     Ok(())
 }
 

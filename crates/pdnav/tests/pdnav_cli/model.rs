@@ -163,3 +163,36 @@ fn repository_model_infers_an_oxiod_recording() {
     assert!(stderr.contains("is the input recording"), "{stderr}");
     assert_eq!(std::fs::read(&imu).unwrap(), before);
 }
+
+#[test]
+fn every_baseline_preset_has_its_reference_parameter_count() {
+    // ../shared/reference/baselines.md: PyTorch counts of the upstream modules and of the PD
+    // authors' ports (instantiated); ionet from the IONet paper's 2 × BiLSTM(96) + Linear(192, 2).
+    let reference = [
+        ("ronin-resnet", 4_634_882),
+        ("ronin-lstm", 216_620),
+        ("ronin-tcn", 540_488),
+        ("tlio", 5_424_646),
+        ("llio", 7_191_654),
+        ("ionet-pd", 1_161_735),
+        ("ronin-resnet-pd", 15_566_339),
+        ("ronin-lstm-pd", 217_301),
+        ("ronin-tcn-pd", 138_517),
+        ("tlio-pd", 5_031_430),
+        ("ionet", 302_978),
+    ];
+    for (name, total) in reference {
+        let v = json_of(&["model", "summary", "--config", name, "--json"]);
+        assert_eq!(v["kind"], "baseline", "{name}");
+        assert_eq!(count(&v, "total_params"), total, "{name}");
+        assert!(count(&v, "total_flops") > 0, "{name}");
+    }
+    // The PD authors' FLOPs column over 4 (baselines.md §0.4): TLIO at 100 Hz, 0.044 G.
+    let v = json_of(&["model", "summary", "--config", "tlio-pd", "--json"]);
+    let g = count(&v, "total_flops") as f64 / 1e9;
+    assert!((g - 0.044).abs() < 0.002, "{g}");
+    assert_eq!(count(&v, "network_params"), 5_031_430);
+    // ionet-pd's Kendall loss has two learnable log-variances, counted apart from the network.
+    let v = json_of(&["model", "summary", "--config", "ionet-pd", "--json"]);
+    assert_eq!(count(&v, "loss_params"), 2);
+}
