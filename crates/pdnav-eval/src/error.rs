@@ -9,6 +9,8 @@ pub enum Error {
     Data(#[from] pdnav_data::Error),
     #[error(transparent)]
     Model(#[from] pdnav_model::Error),
+    #[error(transparent)]
+    Filter(#[from] pdnav_filter::Error),
     /// Invalid settings or inputs built in memory.
     #[error("{0}")]
     Invalid(String),

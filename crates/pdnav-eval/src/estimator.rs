@@ -5,10 +5,16 @@
 //! An estimator predicts either dense motion (a world-frame velocity and angular velocity per
 //! sample) or one displacement per window with an optional covariance; the harness turns either
 //! into a trajectory with a named [`crate::stitching::Stitching`].
+//!
+//! One that can also measure a single window's displacement with a covariance is a
+//! [`WindowMeasurer`]: TLIO's EKF runs on top of it ([`crate::estimators::EkfEstimator`]).
+
+use std::sync::Arc;
 
 use nalgebra::{Matrix3, Vector3};
 use pdnav_data::windows::WindowFrame;
 use pdnav_data::{OrientationSource, Recording};
+use pdnav_filter::MeasurementSource;
 
 use crate::Result;
 
@@ -127,6 +133,8 @@ pub struct Prediction {
     pub steps: Option<usize>,
     /// Windows the network ran on.
     pub windows: usize,
+    /// What the run did that is worth printing (name, value), e.g. the filter's update counts.
+    pub diagnostics: Vec<(String, String)>,
 }
 
 impl Prediction {
@@ -137,6 +145,7 @@ impl Prediction {
             prompt: None,
             steps: None,
             windows: 0,
+            diagnostics: Vec::new(),
         }
     }
 }
@@ -209,9 +218,94 @@ pub trait MotionEstimator: std::fmt::Debug {
         Ok(None)
     }
 
+    /// Recording samples one more window covers at test time (its stride at 100 Hz), so that
+    /// the milliseconds per window become a cost per sample: PD's non-overlapping 100.
+    fn samples_per_window(&self) -> usize {
+        pdnav_data::windows::TEST_STRIDE
+    }
+
     /// A latent feature vector per test window of `recording` (for the embedding plot); `None`
     /// for estimators without a latent space.
     fn window_latents(&self, _recording: &Recording) -> Result<Option<Vec<Vec<f64>>>> {
         Ok(None)
     }
+
+    /// Itself as a [`WindowMeasurer`] where it gives one window's displacement with a
+    /// covariance (TLIO's and LLIO's σ head, PD's samples); `None` where it cannot.
+    fn measurer(&self) -> Option<&dyn WindowMeasurer> {
+        None
+    }
+}
+
+/// One model shared by two entries (the plain network and the network under the EKF) without
+/// loading it twice.
+impl<T: MotionEstimator + ?Sized> MotionEstimator for Arc<T> {
+    fn info(&self) -> &EstimatorInfo {
+        (**self).info()
+    }
+
+    fn predict(&self, recording: &Recording, request: &PredictRequest) -> Result<Prediction> {
+        (**self).predict(recording, request)
+    }
+
+    fn flops_per_window(&self, steps: Option<usize>) -> Option<f64> {
+        (**self).flops_per_window(steps)
+    }
+
+    fn milliseconds_per_window(
+        &self,
+        batch: usize,
+        request: &PredictRequest,
+    ) -> Result<Option<f64>> {
+        (**self).milliseconds_per_window(batch, request)
+    }
+
+    fn samples_per_window(&self) -> usize {
+        (**self).samples_per_window()
+    }
+
+    fn window_latents(&self, recording: &Recording) -> Result<Option<Vec<Vec<f64>>>> {
+        (**self).window_latents(recording)
+    }
+
+    fn measurer(&self) -> Option<&dyn WindowMeasurer> {
+        (**self).measurer()
+    }
+}
+
+/// How a measurer is asked for its measurements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeasureRequest {
+    /// Steps, prompt and seed, as for a prediction (the batch is the measurer's).
+    pub predict: PredictRequest,
+    /// Samples per window that a sampling measurer draws for its covariance (PD's K, at
+    /// least 2); ignored by a network with a σ head.
+    pub samples: usize,
+}
+
+/// A recording's measurement source and how it measures.
+pub struct WindowSource<'a> {
+    /// What the filter asks for each window.
+    pub source: Box<dyn MeasurementSource + 'a>,
+    /// The sentence its windows are conditioned on (conditioned estimators).
+    pub prompt: Option<String>,
+    /// Sampler steps per sample (estimators with a sampler).
+    pub steps: Option<usize>,
+}
+
+/// An estimator that measures the displacement over one filter window with its covariance
+/// ([`pdnav_filter::Measurement`]) from the IMU of a [`pdnav_filter::LocalWindow`] (clone i's
+/// gravity-aligned frame without its yaw), sampled at the recording's rate: the filter's raw
+/// stream is the recording, which must not be sparser than the windows.
+pub trait WindowMeasurer {
+    /// How a measurement and its covariance are made under `request`, for the report's settings.
+    fn measurement(&self, request: &MeasureRequest) -> String;
+
+    /// The source that measures `recording`'s windows: what is worked out once per recording
+    /// (PD's text context) is worked out here.
+    fn source<'a>(
+        &'a self,
+        recording: &'a Recording,
+        request: &MeasureRequest,
+    ) -> Result<WindowSource<'a>>;
 }

@@ -38,8 +38,6 @@ pub const PAPER_SWEEP: [usize; 5] = [1, 2, 5, 10, 25];
 const EMBEDDED_WINDOWS: usize = 300;
 /// Batch sizes of the latency measurement.
 const LATENCY_BATCHES: [usize; 2] = [1, 32];
-/// Output samples of one window (PD's dense output).
-const OUTPUT_SAMPLES_PER_WINDOW: usize = pdnav_data::windows::WINDOW_LENGTH;
 
 /// An estimator to evaluate and its label in the tables.
 pub struct Entry {
@@ -513,7 +511,7 @@ fn computation_row(entry: &Entry, options: &EvalOptions) -> Result<Option<Comput
         device: format!("CPU, {threads} threads (burn Flex, f32)"),
         params: info.total_parameters(),
         flops_per_window: entry.estimator.flops_per_window(steps),
-        samples_per_window: OUTPUT_SAMPLES_PER_WINDOW,
+        samples_per_window: entry.estimator.samples_per_window(),
         latency,
         peak_memory_mb: peak_memory_mb(),
     }))

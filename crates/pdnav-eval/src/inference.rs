@@ -129,6 +129,8 @@ pub struct InferReport {
     pub steps: Option<usize>,
     pub prompt: Option<String>,
     pub orientation: OrientationSource,
+    /// What the estimator reported of the run (name, value), e.g. the filter's update counts.
+    pub diagnostics: Vec<(String, String)>,
     pub started_from_ground_truth: bool,
     /// Against the recording's ground truth, where it has one, with standing still beside it.
     pub score: Option<GroundTruthScore>,
@@ -208,6 +210,7 @@ pub fn infer_file(
         steps: inferred.prediction.steps,
         prompt: inferred.prediction.prompt,
         orientation: recording.orientation_source,
+        diagnostics: inferred.prediction.diagnostics,
         started_from_ground_truth: recording.ground_truth.is_some(),
         score,
         seconds: started.elapsed().as_secs_f64(),

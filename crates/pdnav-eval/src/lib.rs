@@ -6,6 +6,8 @@
 //! [`stitching`] makes one velocity per sample of it; [`inference`] adds the zero-velocity
 //! update and writes files; [`integration`] makes the trajectory; [`scoring`] turns it into
 //! metrics; [`evaluation`] collects every estimator's runs into the report (`pdnav-report`).
+//! An estimator that measures windows with a covariance also runs under TLIO's EKF
+//! (`pdnav-filter`, [`estimators::EkfEstimator`]).
 
 pub mod error;
 pub mod estimator;
@@ -19,6 +21,6 @@ pub mod windowing;
 
 pub use error::{Error, Result};
 pub use estimator::{
-    DenseMotion, EstimatorInfo, Motion, MotionEstimator, PredictRequest, Prediction, PromptChoice,
-    WindowDisplacement,
+    DenseMotion, EstimatorInfo, MeasureRequest, Motion, MotionEstimator, PredictRequest,
+    Prediction, PromptChoice, WindowDisplacement, WindowMeasurer, WindowSource,
 };

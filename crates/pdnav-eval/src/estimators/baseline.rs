@@ -13,8 +13,9 @@
 //!   out), with the covariance diag(e^{2·max(u, −4)}) where the network predicts a log σ u
 //!   (TLIO's measurement noise). Where windows do not overlap (the PD ports) the end-aligned
 //!   last one keeps only the samples the others leave, its displacement scaled to them, so that
-//!   impulse stitching still applies. `Filter` is the network-only trajectory: the EKF that would
-//!   take these displacements as measurements is not run here.
+//!   impulse stitching still applies. `Filter` is the network-only trajectory; the EKF that takes
+//!   these displacements as measurements is [`super::EkfEstimator`], for which every network with
+//!   a log σ measures filter windows ([`WindowMeasurer`]).
 //! * `Velocity` (RoNIN ResNet): each window's mean horizontal velocity, stamped at the window's
 //!   centre (or start) and linearly interpolated to every sample.
 //! * `Polar` (IONet): the chords (Δl, Δψ) integrated (Eq. 17) from the ground truth's heading
@@ -35,17 +36,18 @@ use std::time::Instant;
 use burn::prelude::*;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use pdnav_baselines::{
-    load_baseline, Baseline, BaselineConfig, BaselineOutput, InputFrame, InputView, Stamp,
-    TargetKind, Trajectory, IMU_CHANNELS,
+    load_baseline, Baseline, BaselineConfig, BaselineOutput, InputFrame, InputView, LossKind,
+    Stamp, TargetKind, Trajectory, IMU_CHANNELS,
 };
 use pdnav_core::signal::resample_linear;
 use pdnav_data::windows::{Tiling, WindowConfig, WindowFrame};
 use pdnav_data::{Recording, RECORDING_RATE_HZ};
+use pdnav_filter::{LocalWindow, Measurement, MeasurementSource};
 use pdnav_model::model_folder::{resolve_model_dir, TrainingInfo, CONFIG_FILE};
 
 use crate::estimator::{
-    DenseMotion, EstimatorInfo, Motion, MotionEstimator, PredictRequest, Prediction,
-    WindowDisplacement,
+    DenseMotion, EstimatorInfo, MeasureRequest, Motion, MotionEstimator, PredictRequest,
+    Prediction, WindowDisplacement, WindowMeasurer, WindowSource,
 };
 use crate::{Error, Result};
 
@@ -371,6 +373,7 @@ impl MotionEstimator for BaselineEstimator {
             prompt: None,
             steps: None,
             windows: rows.len(),
+            diagnostics: Vec::new(),
         })
     }
 
@@ -395,6 +398,94 @@ impl MotionEstimator for BaselineEstimator {
         Ok(Some(
             started.elapsed().as_secs_f64() * 1e3 / (repeats * batch) as f64,
         ))
+    }
+
+    /// The test stride at 100 Hz; for a whole-sequence pass, the span of the window timed.
+    fn samples_per_window(&self) -> usize {
+        self.layout.stride.unwrap_or(self.layout.span)
+    }
+
+    /// Networks trained with TLIO's Gaussian NLL on the window displacement: TLIO, LLIO and
+    /// TLIO's PD port.
+    fn measurer(&self) -> Option<&dyn WindowMeasurer> {
+        let sigma_head = matches!(self.config.loss, LossKind::GaussianNll { .. });
+        (sigma_head && self.config.target == TargetKind::Displacement)
+            .then_some(self as &dyn WindowMeasurer)
+    }
+}
+
+impl WindowMeasurer for BaselineEstimator {
+    fn measurement(&self, _: &MeasureRequest) -> String {
+        "the network's displacement, covariance diag(e^{2·max(u, −4)}) from its log σ u".into()
+    }
+
+    fn source<'a>(&'a self, _: &'a Recording, _: &MeasureRequest) -> Result<WindowSource<'a>> {
+        Ok(WindowSource {
+            source: Box::new(BaselineWindows(self)),
+            prompt: None,
+            steps: None,
+        })
+    }
+}
+
+/// A σ-head network measuring filter windows: the local window is gravity-aligned with some yaw,
+/// TLIO's input frame, and the world frame turned about z for the random-yaw PD port.
+struct BaselineWindows<'a>(&'a BaselineEstimator);
+
+impl BaselineWindows<'_> {
+    /// The window resampled by [`InputView`]; where the network's window ends after the
+    /// filter's last sample (TLIO's 200 samples at 200 Hz end 5 ms after 100 at 100 Hz) that
+    /// sample is held.
+    fn measure_window(&self, window: &LocalWindow) -> Result<Measurement> {
+        let estimator = self.0;
+        let (view, n) = (&estimator.view, window.len());
+        let cut = view.source_window();
+        let mut data = Vec::with_capacity(IMU_CHANNELS * cut);
+        for series in [&window.acc, &window.gyro] {
+            let held: Vec<&Vector3<f64>> = (0..cut).map(|k| &series[k.min(n - 1)]).collect();
+            for axis in 0..3 {
+                data.extend(held.iter().map(|v| v[axis] as f32));
+            }
+        }
+        let x = view.imu(&data, 1, cut, view.window, &estimator.device)?;
+        let row = read(estimator.model.forward(x)?)?
+            .pop()
+            .ok_or_else(|| Error::invalid("the network gave no output for a window"))?;
+        let u = row.log_std.as_deref().map(vector).ok_or_else(|| {
+            Error::invalid(format!(
+                "{}: the network gave no log σ",
+                estimator.config.name
+            ))
+        })?;
+        let d = vector(&row.value);
+        if !d.iter().chain(u.iter()).all(|v| v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "{}: the network's output for the window at {} s is not finite",
+                estimator.config.name, window.t_i
+            )));
+        }
+        Ok(Measurement {
+            displacement: d,
+            covariance: log_std_covariance(&u),
+        })
+    }
+}
+
+impl MeasurementSource for BaselineWindows<'_> {
+    /// The window the network was trained on.
+    fn window_seconds(&self) -> f64 {
+        let input = &self.0.config.input;
+        input.window as f64 / input.rate_hz
+    }
+
+    fn sample_rate_hz(&self) -> f64 {
+        self.0.view.source_rate_hz
+    }
+
+    fn measure(&mut self, window: &LocalWindow) -> pdnav_filter::Result<Option<Measurement>> {
+        self.measure_window(window)
+            .map(Some)
+            .map_err(pdnav_filter::Error::measurement_source)
     }
 }
 
@@ -590,13 +681,15 @@ fn displacements(
             start: begin,
             end,
             displacement: d * scale,
-            covariance: log_std.map(|u| {
-                Matrix3::from_diagonal(&u.map(|u| (2.0 * u.max(FILTER_MIN_LOG_STD)).exp()))
-                    * scale.powi(2)
-            }),
+            covariance: log_std.map(|u| log_std_covariance(&u) * scale.powi(2)),
         });
     }
     windows
+}
+
+/// TLIO's measurement covariance diag(e^{2·max(u, −4)}) of a log σ `u`.
+fn log_std_covariance(u: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::from_diagonal(&u.map(|u| (2.0 * u.max(FILTER_MIN_LOG_STD)).exp()))
 }
 
 /// The constant world-frame angular velocity that turns by the (unnormalised) quaternion

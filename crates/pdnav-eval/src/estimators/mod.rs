@@ -1,8 +1,10 @@
 //! The implementations of [`crate::estimator::MotionEstimator`], and [`load`], which opens any
-//! model folder as the estimator its `config.json` names.
+//! model folder as the estimator its `config.json` names. [`EkfEstimator`] wraps any of them
+//! that measures windows with a covariance in TLIO's EKF.
 
 pub mod arkit;
 pub mod baseline;
+pub mod ekf;
 pub mod ground_truth_labels;
 pub mod pedestrian_diffusion;
 pub mod standing_still;
@@ -13,6 +15,7 @@ use pdnav_model::model_folder::{model_kind, resolve_model_dir, ModelKind, CONFIG
 
 pub use arkit::{ArkitTrack, ARKIT};
 pub use baseline::BaselineEstimator;
+pub use ekf::{EkfEstimator, DEFAULT_SAMPLES, EKF_SUFFIX};
 pub use ground_truth_labels::{GroundTruthLabels, GROUND_TRUTH_LABELS};
 pub use pedestrian_diffusion::PdEstimator;
 pub use standing_still::{StandingStill, STANDING_STILL};

@@ -5,24 +5,40 @@
 //! The prompt is the recording's profile sentence by default, a given sentence, or the
 //! "unknown" condition (the average over the training profiles' contexts, or the literal unknown
 //! sentence for a model that did not record them).
+//!
+//! A diffusion model also measures filter windows ([`WindowMeasurer`]): K samples of the
+//! window's velocity, each summed to a displacement, give the mean and the sample covariance
+//! that TLIO's EKF takes as its measurement.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use burn::prelude::*;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use pdnav_data::prompt::{Profile, PromptTemplate};
 use pdnav_data::windows::{
-    Tiling, Window, WindowConfig, WindowFrame, CHANNELS, TEST_STRIDE, WINDOW_LENGTH,
+    device_heading, rotate_triplets, Tiling, Window, WindowConfig, WindowFrame, CHANNELS,
+    TEST_STRIDE, WINDOW_LENGTH,
 };
-use pdnav_data::Recording;
+use pdnav_data::{Recording, RECORDING_RATE_HZ};
+use pdnav_filter::{LocalWindow, Measurement, MeasurementSource};
 use pdnav_model::model_folder::{resolve_model_dir, TrainingInfo};
 use pdnav_model::pedestrian_diffusion::{load_pd, Objective, PdConfig, PedestrianDiffusion};
 
+use super::baseline::FILTER_MIN_LOG_STD;
 use crate::estimator::{
-    EstimatorInfo, Motion, MotionEstimator, PredictRequest, Prediction, PromptChoice,
+    EstimatorInfo, MeasureRequest, Motion, MotionEstimator, PredictRequest, Prediction,
+    PromptChoice, WindowMeasurer, WindowSource,
 };
 use crate::windowing::dense_from_windows;
 use crate::{Error, Result};
+
+/// The variance (m²) added on the diagonal of PD's sample covariance: K samples span at most
+/// K − 1 directions, and the floor TLIO's filter puts under a network's σ (e^{−4} m ≈ 1.8 cm)
+/// makes the covariance positive definite without claiming more than TLIO ever does.
+pub fn sample_covariance_floor() -> f64 {
+    (2.0 * FILTER_MIN_LOG_STD).exp()
+}
 
 /// A trained PD model ready to predict.
 #[derive(Debug)]
@@ -178,6 +194,7 @@ impl MotionEstimator for PdEstimator {
             prompt: Some(prompt),
             steps: Some(steps),
             windows,
+            diagnostics: Vec::new(),
         })
     }
 
@@ -246,4 +263,172 @@ impl MotionEstimator for PdEstimator {
                 .collect(),
         ))
     }
+
+    /// The regression ablation gives one answer per window whatever the seed: no covariance.
+    fn measurer(&self) -> Option<&dyn WindowMeasurer> {
+        (self.config.objective != Objective::Regression).then_some(self as &dyn WindowMeasurer)
+    }
+}
+
+impl WindowMeasurer for PdEstimator {
+    fn measurement(&self, request: &MeasureRequest) -> String {
+        format!(
+            "mean and sample covariance of the displacements of {} diffusion samples per window \
+             (one batch, each sample its own noise), plus {:.2e} m² on the diagonal",
+            request.samples,
+            sample_covariance_floor()
+        )
+    }
+
+    /// The text context is encoded once; each window draws its K samples from the seed
+    /// `request.seed + n` for the n-th window measured.
+    fn source<'a>(
+        &'a self,
+        recording: &'a Recording,
+        request: &MeasureRequest,
+    ) -> Result<WindowSource<'a>> {
+        if request.samples < 2 {
+            return Err(Error::invalid(format!(
+                "{}: a covariance from diffusion samples needs at least 2 samples per window, \
+                 got {}",
+                self.info.name, request.samples
+            )));
+        }
+        let choice = &request.predict.prompt;
+        let prompt = self.prompt_text(recording, choice);
+        let steps = request.predict.steps.unwrap_or(self.config.default_steps);
+        let source = PdWindows {
+            estimator: self,
+            recording,
+            context: self.context(&prompt, choice)?,
+            steps,
+            samples: request.samples,
+            seed: request.predict.seed,
+            measured: 0,
+        };
+        Ok(WindowSource {
+            source: Box::new(source),
+            prompt: Some(prompt),
+            steps: Some(steps),
+        })
+    }
+}
+
+/// PD measuring one recording's filter windows.
+struct PdWindows<'a> {
+    estimator: &'a PdEstimator,
+    recording: &'a Recording,
+    context: Tensor<3>,
+    steps: usize,
+    samples: usize,
+    seed: u64,
+    measured: u64,
+}
+
+impl PdWindows<'_> {
+    /// The rotation about z from the window's frame into the model's: none for the world frame
+    /// (the local frame is a world frame turned about z, which a random-yaw model does not tell
+    /// apart); for the heading frame, minus the device's heading at the middle sample.
+    ///
+    /// The device's orientation in the local frame starts at clone i's without its heading (the
+    /// yaw the filter removed is that of the device x axis, [`device_heading`]) and turns with
+    /// the window's gyro, which the local frame holds as a world-frame rate. [`LocalWindow`]
+    /// carries no orientations, so clone i's tilt is the recording's at t_i (gravity observes
+    /// tilt, so the filter's differs little; the heading it changes is second order in it).
+    fn frame_yaw(&self, window: &LocalWindow) -> f64 {
+        if self.estimator.info.frame == WindowFrame::World {
+            return 0.0;
+        }
+        let r = self.recording;
+        let i = ((window.t_i - r.t[0]) * RECORDING_RATE_HZ).round().max(0.0) as usize;
+        let q = r.orientation[i.min(r.len() - 1)];
+        let mut device =
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -device_heading(&q)) * q;
+        for w in &window.gyro[1..=WINDOW_LENGTH / 2] {
+            device = UnitQuaternion::from_scaled_axis(w / RECORDING_RATE_HZ) * device;
+        }
+        -device_heading(&device)
+    }
+
+    fn measure_window(&mut self, window: &LocalWindow) -> Result<Measurement> {
+        if window.len() != WINDOW_LENGTH {
+            return Err(Error::invalid(format!(
+                "PD measures windows of {WINDOW_LENGTH} samples, got {}",
+                window.len()
+            )));
+        }
+        let yaw = self.frame_yaw(window);
+        let mut x = Vec::with_capacity(CHANNELS * WINDOW_LENGTH);
+        for series in [&window.acc, &window.gyro] {
+            for axis in 0..3 {
+                x.extend(series.iter().map(|v| v[axis] as f32));
+            }
+        }
+        rotate_triplets(&mut x, WINDOW_LENGTH, yaw);
+        let k = self.samples;
+        let imu = Tensor::<3>::from_data(
+            TensorData::new(x.repeat(k), [k, CHANNELS, WINDOW_LENGTH]),
+            &self.estimator.device,
+        );
+        let seed = self.seed.wrapping_add(self.measured);
+        self.measured += 1;
+        let out: Vec<f32> = self
+            .estimator
+            .model
+            .predict_with_context(imu, self.context.clone(), self.steps, seed)?
+            .into_data()
+            .try_to_vec::<f32>()
+            .map_err(|e| Error::invalid(format!("reading a prediction: {e:?}")))?;
+        // Σ v·dt over the window, per sample.
+        let displacements: Vec<Vector3<f64>> = out
+            .chunks_exact(CHANNELS * WINDOW_LENGTH)
+            .map(|o| {
+                Vector3::from_fn(|c, _| {
+                    let v = &o[c * WINDOW_LENGTH..(c + 1) * WINDOW_LENGTH];
+                    v.iter().map(|&v| f64::from(v)).sum::<f64>() / RECORDING_RATE_HZ
+                })
+            })
+            .collect();
+        let (mean, covariance) = mean_and_covariance(&displacements);
+        if !mean.iter().chain(covariance.iter()).all(|v| v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "{}: the samples of the window at {} s are not finite",
+                self.estimator.info.name, window.t_i
+            )));
+        }
+        let back = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -yaw).to_rotation_matrix();
+        let floor = Matrix3::identity() * sample_covariance_floor();
+        Ok(Measurement {
+            displacement: back * mean,
+            covariance: back.matrix() * (covariance + floor) * back.matrix().transpose(),
+        })
+    }
+}
+
+impl MeasurementSource for PdWindows<'_> {
+    fn window_seconds(&self) -> f64 {
+        WINDOW_LENGTH as f64 / RECORDING_RATE_HZ
+    }
+
+    fn sample_rate_hz(&self) -> f64 {
+        RECORDING_RATE_HZ
+    }
+
+    fn measure(&mut self, window: &LocalWindow) -> pdnav_filter::Result<Option<Measurement>> {
+        self.measure_window(window)
+            .map(Some)
+            .map_err(pdnav_filter::Error::measurement_source)
+    }
+}
+
+/// The mean of `samples` (at least 2) and their sample covariance (divided by K − 1).
+fn mean_and_covariance(samples: &[Vector3<f64>]) -> (Vector3<f64>, Matrix3<f64>) {
+    let k = samples.len() as f64;
+    let mean = samples.iter().sum::<Vector3<f64>>() / k;
+    let covariance = samples
+        .iter()
+        .map(|d| (d - mean) * (d - mean).transpose())
+        .sum::<Matrix3<f64>>()
+        / (k - 1.0);
+    (mean, covariance)
 }

@@ -24,7 +24,7 @@ use pdnav_eval::{Motion, MotionEstimator, PredictRequest, Prediction, WindowDisp
 /// Samples of the shared recording.
 const N: usize = 1234;
 
-fn recording() -> &'static Recording {
+pub fn recording() -> &'static Recording {
     static RECORDING: OnceLock<Recording> = OnceLock::new();
     RECORDING.get_or_init(|| {
         let d = tempfile::tempdir().unwrap();
@@ -57,7 +57,7 @@ fn from_sample(from: usize) -> Recording {
 
 /// `preset` with narrow layers (its rate, window, strides, frame and trajectory kept), or as it
 /// is when `full`.
-fn config(preset: BaselinePreset, full: bool) -> BaselineConfig {
+pub fn config(preset: BaselinePreset, full: bool) -> BaselineConfig {
     let mut cfg = preset.config();
     if full {
         return cfg;
@@ -90,7 +90,7 @@ fn config(preset: BaselinePreset, full: bool) -> BaselineConfig {
 }
 
 /// A freshly initialised model of `cfg` saved in `dir`, and the same model in inference mode.
-fn saved(dir: &Path, cfg: &BaselineConfig) -> Baseline {
+pub fn saved(dir: &Path, cfg: &BaselineConfig) -> Baseline {
     let model = Baseline::new(cfg, &Device::flex()).unwrap();
     save_baseline(dir, &model, cfg).unwrap();
     model.valid()
@@ -297,6 +297,8 @@ fn filter_baselines_give_overlapping_displacements_with_covariances() {
             estimator.flops_per_window(None),
             Some(cfg.window_flops().unwrap() as f64)
         );
+        // Every window covers 5 more samples: its latency per sample is a fifth of PD's share.
+        assert_eq!(estimator.samples_per_window(), 5, "{preset}");
     }
 }
 
@@ -455,6 +457,8 @@ fn a_baseline_gets_a_report_beside_standing_still() {
         Some(cfg.window_flops().unwrap() as f64)
     );
     assert!(row.latency.iter().all(|l| l.ms_per_window > 0.0));
+    // The port's windows do not overlap: each covers 100 more samples.
+    assert_eq!(row.samples_per_window, 100);
     assert!(report.steps_sweep.is_none() && report.prompt_ablation.is_none());
 
     // `pdnav infer --model`: the trajectory and dense motion written, scored against the truth.

@@ -2,6 +2,7 @@
 
 mod arkit;
 mod baseline;
+mod ekf;
 mod errors;
 mod protocols;
 mod stitching;

@@ -1,9 +1,11 @@
 //! `pdnav eval --model DIR [--model DIR2] --data PATH...`: the paper's tables for any data:
 //! per data set, position and orientation ATE/RTE/TLR/MCS as mean ± std over sequences, the 2D
 //! table, the steps sweep, the known versus unknown prompt ablation and the computation table,
-//! written as one HTML report plus Markdown and JSON.
+//! written as one HTML report plus Markdown and JSON. With `--ekf` every model that measures
+//! windows with a covariance also runs under TLIO's EKF, as a second entry.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::Context;
 use pdnav_core::geometry::align::Alignment;
@@ -11,8 +13,9 @@ use pdnav_core::metrics::ProtocolName;
 use pdnav_data::rest::RestDetector;
 use pdnav_data::sources::RunSplit;
 use pdnav_data::OrientationSource;
-use pdnav_eval::estimator::DEFAULT_SEED;
-use pdnav_eval::estimators::load;
+use pdnav_eval::estimator::{MotionEstimator, DEFAULT_SEED};
+use pdnav_eval::estimators::ekf::EkfConfig;
+use pdnav_eval::estimators::{load, EkfEstimator, DEFAULT_SAMPLES, EKF_SUFFIX};
 use pdnav_eval::evaluation::{load_eval_data, run_eval, Entry, EvalOptions, PAPER_SWEEP};
 use pdnav_eval::stitching::Stitching;
 
@@ -70,6 +73,14 @@ pub struct Args {
     /// integration (as `pdnav infer --zero-velocity`).
     #[arg(long)]
     pub zero_velocity: bool,
+    /// Also run every model that measures windows with a covariance (TLIO, LLIO, a diffusion PD
+    /// model) under TLIO's EKF, as the entry "LABEL + EKF" after its own.
+    #[arg(long)]
+    pub ekf: bool,
+    /// Diffusion samples per window whose mean and covariance PD gives the EKF (at least 2).
+    #[arg(long, default_value_t = DEFAULT_SAMPLES, requires = "ekf",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..))]
+    pub samples: usize,
     /// Skip the latency measurement.
     #[arg(long)]
     pub no_computation: bool,
@@ -99,17 +110,40 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let data =
         load_eval_data(&args.data, args.split, args.orientation).context("loading test data")?;
-    let entries = args
-        .model
-        .iter()
-        .enumerate()
-        .map(|(i, path)| {
-            let estimator =
-                load(path).with_context(|| format!("loading the model {}", path.display()))?;
-            let label = args.label.get(i).map_or("", String::as_str);
-            Ok(Entry::labelled(label, estimator))
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut entries = Vec::new();
+    let mut filtered = 0;
+    for (i, path) in args.model.iter().enumerate() {
+        let estimator: Arc<dyn MotionEstimator> =
+            Arc::from(load(path).with_context(|| format!("loading the model {}", path.display()))?);
+        let label = args.label.get(i).map_or("", String::as_str);
+        entries.push(Entry::labelled(label, Box::new(Arc::clone(&estimator))));
+        if !args.ekf {
+            continue;
+        }
+        if estimator.measurer().is_none() {
+            eprintln!(
+                "--ekf: '{}' gives no window displacement with a covariance, so it gets no EKF \
+                 entry",
+                entries[entries.len() - 1].label
+            );
+            continue;
+        }
+        let ekf_label = if label.is_empty() {
+            String::new()
+        } else {
+            format!("{label}{EKF_SUFFIX}")
+        };
+        let ekf = EkfEstimator::new(estimator, EkfConfig::default(), args.samples)
+            .with_context(|| format!("--ekf on {}", path.display()))?;
+        entries.push(Entry::labelled(&ekf_label, Box::new(ekf)));
+        filtered += 1;
+    }
+    if args.ekf && filtered == 0 {
+        anyhow::bail!(
+            "--ekf: none of the models gives a window displacement with a covariance; the \
+             filter needs tlio, tlio-pd, llio or a diffusion PD model"
+        );
+    }
     let options = EvalOptions {
         protocol: args.protocol,
         alignment: args.align,

@@ -1,14 +1,19 @@
 //! `pdnav infer --model DIR --input PATH --out OUT.tum [--dense-out OUT.csv]`: a recording (any
 //! supported format, a phone CSV included) through a trained model; writes the integrated
-//! trajectory (TUM) and the dense velocity / angular velocity (CSV).
+//! trajectory (TUM) and the dense velocity / angular velocity (CSV). With `--ekf` the model's
+//! window displacements and covariances update TLIO's EKF, whose track is written instead.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::Context;
 use pdnav_data::rest::RestDetector;
 use pdnav_data::{Format, OrientationSource};
-use pdnav_eval::estimator::{PredictRequest, PromptChoice, DEFAULT_BATCH, DEFAULT_SEED};
-use pdnav_eval::estimators::load;
+use pdnav_eval::estimator::{
+    MotionEstimator, PredictRequest, PromptChoice, DEFAULT_BATCH, DEFAULT_SEED,
+};
+use pdnav_eval::estimators::ekf::EkfConfig;
+use pdnav_eval::estimators::{load, EkfEstimator, DEFAULT_SAMPLES};
 use pdnav_eval::inference::{infer_file, InferOptions, InferPaths};
 use pdnav_eval::stitching::Stitching;
 
@@ -54,6 +59,14 @@ pub struct Args {
     /// specific force's std below 0.1 m/s² and the mean angular rate below 0.05 rad/s).
     #[arg(long)]
     pub zero_velocity: bool,
+    /// Run the model under TLIO's EKF, its window displacements and covariances the filter's
+    /// measurements (TLIO, LLIO, or a diffusion PD model with --samples draws per window).
+    #[arg(long)]
+    pub ekf: bool,
+    /// Diffusion samples per window whose mean and covariance PD gives the EKF (at least 2).
+    #[arg(long, default_value_t = DEFAULT_SAMPLES, requires = "ekf",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(2..))]
+    pub samples: usize,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
@@ -78,6 +91,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let estimator =
         load(&args.model).with_context(|| format!("loading the model {}", args.model.display()))?;
+    let estimator: Box<dyn MotionEstimator> = if args.ekf {
+        let filtered = EkfEstimator::new(Arc::from(estimator), EkfConfig::default(), args.samples)
+            .context("--ekf")?;
+        Box::new(filtered)
+    } else {
+        estimator
+    };
     let r = infer_file(
         estimator.as_ref(),
         &paths,
@@ -102,6 +122,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     if let Some(prompt) = &r.prompt {
         println!("prompt: {prompt}");
+    }
+    for (name, value) in &r.diagnostics {
+        println!("{name}: {value}");
     }
     if let Some(score) = &r.score {
         let tlr = score

@@ -1,6 +1,7 @@
 //! The command line's integration tests: each module runs the `pdnav` binary as a user would.
 
 mod demo;
+mod ekf;
 mod inspect;
 mod metrics;
 mod model;
