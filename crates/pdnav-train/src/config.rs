@@ -241,6 +241,12 @@ impl DataConfig {
                 self.time_stretch
             )));
         }
+        if self.frame == WindowFrame::Body && (self.time_stretch > 0.0 || self.yaw_augmentation) {
+            return Err(Error::invalid(
+                "[data] frame = \"body\": the time stretch and the random yaw need a \
+                 gravity-aligned frame; set time_stretch = 0 and yaw_augmentation = false",
+            ));
+        }
         if self.stride == 0 || self.max_val_windows == 0 || self.rest_repeat == 0 {
             return Err(Error::invalid(
                 "[data] stride, max_val_windows and rest_repeat must be at least 1",

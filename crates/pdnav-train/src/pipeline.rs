@@ -129,6 +129,7 @@ pub fn train_vae(
     options: &TrainOptions,
 ) -> Result<TrainReport> {
     let dir = run_dir.join(VAE_RUN_DIR);
+    pd_frame(config)?;
     start_run(config, &dir, options.resume)?;
     let data = prepare_data(config, config.vae.batch, options.progress)?;
     let model = run_model(config, &data)?;
@@ -146,6 +147,7 @@ pub fn train_vae(
 
 /// Trains PD (or its regression ablation) into `run_dir`.
 pub fn train_pd(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> Result<TrainReport> {
+    pd_frame(config)?;
     start_run(config, run_dir, options.resume)?;
     let data = prepare_data(config, config.train.batch, options.progress)?;
     let model = run_model(config, &data)?;
@@ -168,6 +170,17 @@ pub fn train_pd(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> R
         options,
     )?;
     Ok(report(run_dir.to_path_buf(), outcome, &data, name))
+}
+
+/// PD's windows are gravity-aligned: its velocity has a direction only there.
+fn pd_frame(config: &RunConfig) -> Result<()> {
+    if config.data.frame == WindowFrame::Body {
+        return Err(Error::invalid(
+            "[data] frame = \"body\" is for the body-frame baselines (ionet); PD takes \"world\" \
+             or \"heading\"",
+        ));
+    }
+    Ok(())
 }
 
 /// Trains the baseline `[model] preset` names into `run_dir`, on windows cut for it: the
@@ -200,16 +213,10 @@ pub fn train_baseline(
 /// The run configuration whose `[data]` cuts the windows `baseline` takes.
 fn baseline_data(config: &RunConfig, baseline: &BaselineConfig) -> Result<RunConfig> {
     let input = &baseline.input;
-    if input.frame == InputFrame::Body {
-        return Err(Error::invalid(format!(
-            "baseline '{}' reads the device (body) frame, which pdnav's training windows do not              carry yet; train a world-frame preset (its `-pd` port)",
-            baseline.name
-        )));
-    }
     if config.data.frame != WindowFrame::World {
         return Err(Error::invalid(format!(
-            "[data] frame = \"{}\": baselines take the world frame (their random yaw is the \
-             preset's)",
+            "[data] frame = \"{}\": baselines take the world frame (a body-frame preset reads \
+             the device frame itself; the random yaw is the preset's)",
             config.data.frame
         )));
     }
@@ -220,6 +227,17 @@ fn baseline_data(config: &RunConfig, baseline: &BaselineConfig) -> Result<RunCon
     data.stride =
         ((input.train_stride as f64 * WINDOW_RATE_HZ / input.rate_hz).round() as usize).max(1);
     data.yaw_augmentation = baseline.recipe.augmentation.random_yaw;
+    if input.frame == InputFrame::Body {
+        data.frame = WindowFrame::Body;
+        data.yaw_augmentation = false;
+        if data.time_stretch > 0.0 {
+            return Err(Error::invalid(format!(
+                "baseline '{}' reads the device frame: [data] time_stretch needs a \
+                 gravity-aligned frame, set it to 0",
+                baseline.name
+            )));
+        }
+    }
     data.random_offsets |= baseline.recipe.augmentation.start_shift.is_some();
     if baseline.recipe.augmentation.imu_perturbation && !data.augmentation.is_active() {
         data.augmentation = TLIO_PERTURBATION;

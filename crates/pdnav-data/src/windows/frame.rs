@@ -10,11 +10,11 @@
 //! (TLIO's local gravity-aligned frame, with the device's own yaw). Predictions are turned
 //! back before stitching. Random yaw would undo the frame, so the two are not combined.
 
-use nalgebra::UnitQuaternion;
+use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::rotation::rotate_yaw;
-use super::window::Window;
+use super::window::{channels, Window};
 use crate::Recording;
 
 #[derive(
@@ -38,6 +38,10 @@ pub enum WindowFrame {
     World,
     /// The world frame turned by the device's heading at the window's middle sample.
     Heading,
+    /// The device frame: the IMU as measured, no orientation used (IONet's input); the labels
+    /// stay in the world frame, so only targets that no yaw changes (IONet's chord length and
+    /// heading change) can be learnt from it.
+    Body,
 }
 
 impl WindowFrame {
@@ -56,19 +60,43 @@ impl WindowFrame {
     /// `sample`.
     pub fn yaw_at(self, recording: &Recording, sample: usize) -> f64 {
         match self {
-            WindowFrame::World => 0.0,
+            WindowFrame::World | WindowFrame::Body => 0.0,
             WindowFrame::Heading => -device_heading(&recording.orientation[sample]),
+        }
+    }
+
+    /// The input series a window of this frame is cut from: specific force and angular rate in
+    /// the world frame, or in the device frame for [`WindowFrame::Body`].
+    pub fn input_series(self, recording: &Recording) -> [&[Vector3<f64>]; 2] {
+        match self {
+            WindowFrame::Body => [
+                &recording.specific_force_device,
+                &recording.angular_rate_device,
+            ],
+            WindowFrame::World | WindowFrame::Heading => [
+                &recording.specific_force_world,
+                &recording.angular_rate_world,
+            ],
         }
     }
 
     /// Turns windows just cut from `recording` (inputs and labels) into this frame.
     pub fn apply(self, windows: &mut [Window], recording: &Recording) {
-        if self == WindowFrame::World {
-            return;
-        }
-        for w in windows {
-            let yaw = self.yaw(recording, w.start, w.length);
-            rotate_yaw(w, yaw);
+        match self {
+            WindowFrame::World => {}
+            WindowFrame::Heading => {
+                for w in windows {
+                    let yaw = self.yaw(recording, w.start, w.length);
+                    rotate_yaw(w, yaw);
+                }
+            }
+            WindowFrame::Body => {
+                let [force, rate] = self.input_series(recording);
+                for w in windows {
+                    let range = w.start..w.start + w.length;
+                    w.x = channels(&force[range.clone()], &rate[range]);
+                }
+            }
         }
     }
 }
@@ -83,13 +111,12 @@ pub fn device_heading(orientation: &UnitQuaternion<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
     use strum::VariantArray;
 
     #[test]
     fn names_are_the_configuration_names() {
         let names: Vec<_> = WindowFrame::VARIANTS.iter().map(|f| f.name()).collect();
-        assert_eq!(names, ["world", "heading"]);
+        assert_eq!(names, ["world", "heading", "body"]);
         for &f in WindowFrame::VARIANTS {
             assert_eq!(f.to_string(), f.name());
             assert_eq!(serde_json::to_string(&f).unwrap(), format!("\"{f}\""));

@@ -3,7 +3,8 @@
 //!
 //! Playing a walk `k` times faster scales its velocity and angular velocity by `k` and its
 //! kinematic acceleration by `k²`; gravity stays what it is, so the gravity-aligned specific force
-//! becomes `k²(f − g ẑ) + g ẑ`. A faster gait is not exactly a sped-up slower one (stride length and
+//! becomes `k²(f − g ẑ) + g ẑ` (so a stretch needs a gravity-aligned frame, not
+//! [`WindowFrame::Body`]). A faster gait is not exactly a sped-up slower one (stride length and
 //! cadence change together), which is why the stretch is a few tens of percent at most.
 //!
 //! The span is kept in the world frame with each sample's frame yaw beside it, and the window's
@@ -49,6 +50,7 @@ impl WindowSpan {
         let n = recording.len();
         let metadata = Arc::new(recording.metadata.clone());
         let labels = recording.labels_in_input_frame();
+        let [force, rate] = frame.input_series(recording);
         let yaw: Vec<f64> = (0..n).map(|k| frame.yaw_at(recording, k)).collect();
         starts
             .iter()
@@ -67,10 +69,7 @@ impl WindowSpan {
                         start,
                         overlap: 0,
                         length: range.len(),
-                        x: channels(
-                            &recording.specific_force_world[range.clone()],
-                            &recording.angular_rate_world[range.clone()],
-                        ),
+                        x: channels(&force[range.clone()], &rate[range.clone()]),
                         y: labels.as_ref().map(|l| {
                             channels(
                                 &l.velocity[range.clone()],
@@ -248,6 +247,26 @@ mod tests {
                 assert_eq!(&s.nominal(), w, "{frame} at {}", w.start);
             }
         }
+    }
+
+    #[test]
+    fn body_frame_windows_are_the_device_frame_imu_with_world_labels() {
+        let r = recording();
+        let w = span(&r, 300, 0, WindowFrame::Body).nominal();
+        let world = span(&r, 300, 0, WindowFrame::World).nominal();
+        for a in 0..3 {
+            assert_eq!(w.x[a * 100 + 7], r.specific_force_device[307][a] as f32);
+            assert_eq!(w.x[(3 + a) * 100 + 7], r.angular_rate_device[307][a] as f32);
+        }
+        assert_eq!(w.y, world.y);
+        let config = WindowConfig {
+            length: 100,
+            stride: 100,
+            tiling: Tiling::Authors,
+        };
+        let mut cut = Window::from_recording(&r, 0, &config).unwrap();
+        WindowFrame::Body.apply(&mut cut, &r);
+        assert_eq!(cut[3], w);
     }
 
     #[test]

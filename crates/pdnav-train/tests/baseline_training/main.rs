@@ -149,14 +149,32 @@ fn windows_are_cut_for_the_preset_and_unservable_presets_are_refused() {
     .unwrap();
     assert_eq!(run["model"]["preset"], "ronin-resnet");
 
-    let e = train_baseline(
+    // IONet reads the device frame: 200 samples (2 s) at 100 Hz, no random yaw.
+    let report = train_baseline(
         &config(dir.path(), "ionet", 2, 1.5, ""),
         &dir.path().join("ionet"),
         &options(false, None),
     )
+    .unwrap();
+    assert_eq!(report.outcome.steps, 2);
+    let mut stretched = config(dir.path(), "ionet", 2, 1.5, "");
+    stretched.data.time_stretch = 0.1;
+    let e = train_baseline(
+        &stretched,
+        &dir.path().join("ionet2"),
+        &options(false, None),
+    )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("body") && e.contains("ionet"), "{e}");
+    assert!(e.contains("time_stretch") && e.contains("ionet"), "{e}");
+    let mut body_pd = config(dir.path(), "tiny", 2, 1.5, "");
+    body_pd.data.frame = pdnav_data::windows::WindowFrame::Body;
+    body_pd.data.yaw_augmentation = false;
+    let e =
+        pdnav_train::pipeline::train_pd(&body_pd, &dir.path().join("pd"), &options(false, None))
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("body"), "{e}");
 
     let mut heading = config(dir.path(), "tlio-pd", 2, 1.5, "");
     heading.data.frame = pdnav_data::windows::WindowFrame::Heading;
