@@ -301,29 +301,33 @@ mod tests {
     use pdnav_data::simulator::{simulate_dataset, writer, SimulationConfig};
     use pdnav_data::sources::{SourceConfig, SourceKind};
 
-    #[test]
-    fn windows_at_rest_are_repeated_rest_repeat_times() {
-        let d = tempfile::tempdir().unwrap();
+    /// Half a minute of simulated walking, loaded as a training recording.
+    fn simulated(dir: &std::path::Path) -> [SourcedRecording; 1] {
         let sim = SimulationConfig {
             minutes: 0.5,
             sequence_minutes: 0.5,
             ..SimulationConfig::default()
         };
-        let report = simulate_dataset(&sim, d.path(), &mut |_| {}).unwrap();
-        let path = writer::sequence_dir(d.path(), &report.manifest.sequences[0].spec.name);
-        let mut recording =
-            pdnav_data::load(&path, None, &pdnav_data::LoadOptions::default()).unwrap();
-        // The first 3 s at rest: at least the 7 windows that start at 0, 33, ..., 198.
-        let gt = recording.ground_truth.as_mut().unwrap();
-        for v in &mut gt.velocity[..300] {
-            *v = Vector3::zeros();
-        }
-        let recordings = [SourcedRecording {
+        let report = simulate_dataset(&sim, dir, &mut |_| {}).unwrap();
+        let path = writer::sequence_dir(dir, &report.manifest.sequences[0].spec.name);
+        let recording = pdnav_data::load(&path, None, &pdnav_data::LoadOptions::default()).unwrap();
+        [SourcedRecording {
             source: 0,
             dataset: "Simulated".into(),
             path,
             recording,
-        }];
+        }]
+    }
+
+    #[test]
+    fn windows_at_rest_are_repeated_rest_repeat_times() {
+        let d = tempfile::tempdir().unwrap();
+        let mut recordings = simulated(d.path());
+        // The first 3 s at rest: at least the 7 windows that start at 0, 33, ..., 198.
+        let gt = recordings[0].recording.ground_truth.as_mut().unwrap();
+        for v in &mut gt.velocity[..300] {
+            *v = Vector3::zeros();
+        }
         let mut data =
             DataConfig::with_sources(vec![SourceConfig::new(SourceKind::Simulator, "sim")]);
         let once = TrainingSet::new(&recordings, &data).unwrap();
@@ -341,20 +345,7 @@ mod tests {
     #[test]
     fn offsets_and_stretch_are_drawn_per_step_and_repeat_on_resume() {
         let d = tempfile::tempdir().unwrap();
-        let sim = SimulationConfig {
-            minutes: 0.5,
-            sequence_minutes: 0.5,
-            ..SimulationConfig::default()
-        };
-        let report = simulate_dataset(&sim, d.path(), &mut |_| {}).unwrap();
-        let path = writer::sequence_dir(d.path(), &report.manifest.sequences[0].spec.name);
-        let recording = pdnav_data::load(&path, None, &pdnav_data::LoadOptions::default()).unwrap();
-        let recordings = [SourcedRecording {
-            source: 0,
-            dataset: "Simulated".into(),
-            path,
-            recording,
-        }];
+        let recordings = simulated(d.path());
         let mut data =
             DataConfig::with_sources(vec![SourceConfig::new(SourceKind::Simulator, "sim")]);
         data.yaw_augmentation = false;

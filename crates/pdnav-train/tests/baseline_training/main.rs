@@ -10,7 +10,10 @@ use pdnav_model::model_folder::{model_kind, ModelKind};
 use pdnav_train::config::RunConfig;
 use pdnav_train::metrics_log::MetricsLog;
 use pdnav_train::pipeline::train_baseline;
-use pdnav_train::trainer::TrainOptions;
+
+#[path = "../common/mod.rs"]
+mod common;
+use common::{options, tensors};
 
 /// `minutes` of simulated walking; `extra` is appended to `[model]`.
 fn config(dir: &Path, preset: &str, steps: usize, minutes: f64, extra: &str) -> RunConfig {
@@ -39,36 +42,6 @@ seed = 11
 
 /// Training seeds and draws from burn's global RNG: one training at a time in this binary.
 static GLOBAL_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn options(resume: bool, stop_after: Option<usize>) -> TrainOptions {
-    TrainOptions {
-        resume,
-        progress: false,
-        stop_after,
-        cancel: None,
-    }
-}
-
-/// The tensors of a safetensors file by name (the header's key order is not fixed).
-fn tensors(path: &Path) -> Vec<(String, Vec<u8>)> {
-    let bytes = std::fs::read(path).unwrap();
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    let header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
-    let data = &bytes[8 + n..];
-    let mut out: Vec<(String, Vec<u8>)> = header
-        .as_object()
-        .unwrap()
-        .iter()
-        .filter(|(k, _)| *k != "__metadata__")
-        .map(|(k, v)| {
-            let o = v["data_offsets"].as_array().unwrap();
-            let range = o[0].as_u64().unwrap() as usize..o[1].as_u64().unwrap() as usize;
-            (k.clone(), data[range].to_vec())
-        })
-        .collect();
-    out.sort();
-    out
-}
 
 #[test]
 fn a_baseline_trains_resumes_identically_and_saves_a_baseline_folder() {

@@ -16,7 +16,10 @@ use pdnav_train::checkpoint::MODEL_FILE;
 use pdnav_train::config::RunConfig;
 use pdnav_train::metrics_log::MetricsLog;
 use pdnav_train::pipeline::{train_pd, train_vae};
-use pdnav_train::trainer::TrainOptions;
+
+#[path = "../common/mod.rs"]
+mod common;
+use common::{options, tensors};
 
 const STEPS: usize = 24;
 
@@ -46,39 +49,6 @@ validate_every = 5
         dir.join("sim").display()
     );
     RunConfig::parse(&text, Path::new("test.toml")).unwrap()
-}
-
-fn options(resume: bool, stop_after: Option<usize>) -> TrainOptions {
-    TrainOptions {
-        resume,
-        progress: false,
-        stop_after,
-        cancel: None,
-    }
-}
-
-/// The tensors of a safetensors file by name (independent of the header's key order).
-fn tensors(path: &Path) -> Vec<(String, Vec<u8>)> {
-    let bytes = std::fs::read(path).unwrap();
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    let header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
-    let data = &bytes[8 + n..];
-    let mut out: Vec<(String, Vec<u8>)> = header
-        .as_object()
-        .unwrap()
-        .iter()
-        .filter(|(k, _)| *k != "__metadata__")
-        .map(|(k, v)| {
-            let o = v["data_offsets"].as_array().unwrap();
-            let (a, b) = (
-                o[0].as_u64().unwrap() as usize,
-                o[1].as_u64().unwrap() as usize,
-            );
-            (k.clone(), data[a..b].to_vec())
-        })
-        .collect();
-    out.sort();
-    out
 }
 
 #[test]

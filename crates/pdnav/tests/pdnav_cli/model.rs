@@ -196,3 +196,57 @@ fn every_baseline_preset_has_its_reference_parameter_count() {
     let v = json_of(&["model", "summary", "--config", "ionet-pd", "--json"]);
     assert_eq!(count(&v, "loss_params"), 2);
 }
+
+/// The model the README names runs on a phone log with nothing but time, accelerometer and
+/// gyroscope (pdnav's attitude filter gives the orientation): 20 s of a phone lying still give a
+/// trajectory with one pose per sample that stays near its start (walking would cover ~25 m).
+#[test]
+fn the_model_to_use_runs_on_a_bare_phone_log() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/pedestrian-small");
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("phone.csv");
+    let mut text = String::from("time_s,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z\n");
+    for k in 0..2000 {
+        let t = k as f64 / 100.0;
+        // A little sensor noise, deterministic.
+        let n = |f: f64| 0.01 * (f * t).sin();
+        text.push_str(&format!(
+            "{t:.2},{},{},{},{},{},{}\n",
+            0.2 + n(7.0),
+            0.1 + n(11.0),
+            9.80 + n(13.0),
+            0.1 * n(3.0),
+            0.1 * n(5.0),
+            0.1 * n(2.0)
+        ));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let out = d.path().join("phone.tum");
+    let run = pdnav(&[
+        "infer",
+        "--model",
+        model.to_str().unwrap(),
+        "--input",
+        csv.to_str().unwrap(),
+        "--format",
+        "phone",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let poses: Vec<Vec<f64>> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(poses.len(), 2000);
+    let (first, last) = (&poses[0], &poses[1999]);
+    let moved = ((last[1] - first[1]).powi(2) + (last[2] - first[2]).powi(2)).sqrt();
+    assert!(moved < 5.0, "a phone at rest moved {moved} m");
+}
