@@ -1,6 +1,7 @@
 //! A baseline model folder: `model.safetensors` (network and loss parameters and BatchNorm
-//! running statistics, under their module paths) and `config.json` (the [`BaselineConfig`],
-//! tagged `"kind": "baseline"`), each written to a temporary sibling and renamed into place.
+//! running statistics, under their module paths), its SHA-256 `model.safetensors.sha256`, and
+//! `config.json` (the [`BaselineConfig`], tagged `"kind": "baseline"`), each written to a
+//! temporary sibling and renamed into place ([`pdnav_model::model_folder`]).
 
 use std::fs;
 use std::path::Path;
@@ -15,7 +16,7 @@ use crate::{Error, Result};
 
 pub use pdnav_model::model_folder::{CONFIG_FILE, MODEL_FILE};
 
-/// Writes `dir/model.safetensors` and `dir/config.json`, creating `dir`.
+/// Writes `dir/model.safetensors`, its digest and `dir/config.json`, creating `dir`.
 pub fn save_baseline(dir: &Path, model: &Baseline, cfg: &BaselineConfig) -> Result<()> {
     cfg.validate()?;
     fs::create_dir_all(dir).map_err(|cause| Error::Io {
@@ -33,8 +34,8 @@ pub fn save_baseline(dir: &Path, model: &Baseline, cfg: &BaselineConfig) -> Resu
 
 /// Reads a folder written by [`save_baseline`] onto `device`.
 ///
-/// Errors name the file and the problem: a missing folder or file, a config that does not
-/// parse or validate (serde names the field and line; unknown fields are refused), a folder of
+/// Errors name the file and the problem: a missing folder or file, weights that do not match
+/// their digest, a config that does not parse or validate (serde names the field and line; unknown fields are refused), a folder of
 /// another kind, a tensor missing from the weights or of another shape (both shapes given), and
 /// tensors the configured model does not have.
 pub fn load_baseline(dir: &Path, device: &Device) -> Result<(BaselineConfig, Baseline)> {

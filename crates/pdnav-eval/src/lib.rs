@@ -7,7 +7,8 @@
 //! update and writes files; [`integration`] makes the trajectory; [`scoring`] turns it into
 //! metrics; [`evaluation`] collects every estimator's runs into the report (`pdnav-report`).
 //! An estimator that measures windows with a covariance also runs under TLIO's EKF
-//! (`pdnav-filter`, [`estimators::EkfEstimator`]).
+//! (`pdnav-filter`, [`estimators::EkfEstimator`]). [`streaming`] runs the same windows,
+//! stitching and integration on a phone log as it arrives (`pdnav track`).
 
 pub mod error;
 pub mod estimator;
@@ -17,6 +18,7 @@ pub mod inference;
 pub mod integration;
 pub mod scoring;
 pub mod stitching;
+pub mod streaming;
 pub mod windowing;
 
 pub use error::{Error, Result};

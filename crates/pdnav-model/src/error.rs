@@ -41,6 +41,21 @@ pub enum Error {
     /// file of a model directory.
     #[error("{}: {problem}", path.display())]
     BadFile { path: PathBuf, problem: String },
+    /// Weights whose SHA-256 is not the one saved beside them: changed or damaged since.
+    #[error(
+        "{}: the weights do not match their digest in {}: expected SHA-256 {expected}, found \
+         {found}. The file was changed or damaged after it was saved: restore it (from its copy, \
+         git or the training run); if these weights are meant, write the new digest with \
+         `sha256sum model.safetensors > model.safetensors.sha256` in its folder",
+        path.display(),
+        digest_file.display()
+    )]
+    WeightsDigest {
+        path: PathBuf,
+        digest_file: PathBuf,
+        expected: String,
+        found: String,
+    },
     /// A model configuration file that does not parse (serde's message names the field, line
     /// and column).
     #[error("{}:{line}: invalid model config: {cause}", path.display())]

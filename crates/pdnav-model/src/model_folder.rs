@@ -3,18 +3,25 @@
 //!
 //! ```text
 //! MODEL/
-//!   config.json         the model's configuration, tagged with its kind ({"kind": "pd", …})
-//!   model.safetensors   the weights, under their module paths
-//!   training.json       what inference needs to know of the training data (TrainingInfo)
+//!   config.json               the model's configuration, tagged with its kind ({"kind": "pd", …})
+//!   model.safetensors         the weights, under their module paths
+//!   model.safetensors.sha256  the weights' SHA-256, in `sha256sum`'s format
+//!   training.json             what inference needs to know of the training data (TrainingInfo)
 //!
 //! RUN/checkpoints/best/   a model folder (+ best.json)
 //! RUN/checkpoints/last/   a model folder (+ the training state; ema/ holds the EMA weights)
 //! ```
+//!
+//! Damaged weights load without complaint and give wrong trajectories, so every folder carries
+//! their digest: [`write_config`], which each saver calls after writing the weights, writes it,
+//! and [`read_config`], which each loader calls first, checks it (a folder without one, saved
+//! before digests existed, loads with a warning on stderr).
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use pdnav_core::io::atomic::recover_dir;
-use pdnav_core::io::json::{read_json, write_json};
+use pdnav_core::io::atomic::{recover_dir, write_files};
+use pdnav_core::io::json::{read_json, to_json_text, write_json};
 use pdnav_data::prompt::PromptTemplate;
 use pdnav_data::windows::WindowFrame;
 use pdnav_data::OrientationSource;
@@ -22,6 +29,7 @@ use serde::de::{
     DeserializeOwned, DeserializeSeed, IgnoredAny, IntoDeserializer, MapAccess, Visitor,
 };
 use serde::{Deserialize, Deserializer, Serialize};
+use sha2::{Digest, Sha256};
 
 use crate::{Error, Result};
 
@@ -29,6 +37,9 @@ use crate::{Error, Result};
 pub const CONFIG_FILE: &str = "config.json";
 /// The weights.
 pub const MODEL_FILE: &str = "model.safetensors";
+/// The SHA-256 of the weights, as `sha256sum model.safetensors` writes it (so that
+/// `sha256sum -c` checks it too).
+pub const DIGEST_FILE: &str = "model.safetensors.sha256";
 /// What inference needs to know of the training data.
 pub const TRAINING_INFO_FILE: &str = "training.json";
 /// The folder of a run's checkpoints, and its two model folders.
@@ -155,18 +166,32 @@ pub fn tagged_config<T: Serialize>(kind: ModelKind, config: &T) -> Result<serde_
     Ok(serde_json::Value::Object(object))
 }
 
-/// Writes `config` to `dir/config.json`, tagged with `kind`.
+/// Writes `config` to `dir/config.json`, tagged with `kind`, and the digest of the weights
+/// already written to `dir` to `dir/model.safetensors.sha256`; neither file is renamed into
+/// place before both are written.
 pub fn write_config<T: Serialize>(dir: &Path, kind: ModelKind, config: &T) -> Result<()> {
-    Ok(write_json(
-        &dir.join(CONFIG_FILE),
-        &tagged_config(kind, config)?,
-    )?)
+    let config_path = dir.join(CONFIG_FILE);
+    let config_text = to_json_text(&tagged_config(kind, config)?)?;
+    let digest_path = dir.join(DIGEST_FILE);
+    let weights = dir.join(MODEL_FILE);
+    let digest_line = if weights.is_file() {
+        format!("{}  {MODEL_FILE}\n", sha256_hex(&weights)?)
+    } else {
+        String::new()
+    };
+    let mut files = vec![(config_path.as_path(), config_text.as_bytes())];
+    if !digest_line.is_empty() {
+        files.push((digest_path.as_path(), digest_line.as_bytes()));
+    }
+    Ok(write_files(&files)?)
 }
 
-/// Reads `dir/config.json` as the configuration of a `kind` model, its `kind` key skipped;
-/// unknown keys are the configuration type's to refuse, and errors name the file's line.
+/// Reads `dir/config.json` as the configuration of a `kind` model, its `kind` key skipped,
+/// after checking the weights against their digest ([`verify_weights`]); unknown keys are the
+/// configuration type's to refuse, and errors name the file's line.
 pub fn read_config<T: DeserializeOwned>(dir: &Path, kind: ModelKind) -> Result<T> {
     let path = config_path(dir)?;
+    verify_weights(dir)?;
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
     let syntax = |cause: serde_json::Error| Error::ConfigSyntax {
         path: path.clone(),
@@ -188,6 +213,72 @@ pub fn read_config<T: DeserializeOwned>(dir: &Path, kind: ModelKind) -> Result<T
     .map_err(syntax)?;
     json.end().map_err(syntax)?;
     Ok(config)
+}
+
+/// Checks `dir/model.safetensors` against `dir/model.safetensors.sha256`: a mismatch or an
+/// unreadable digest file is an error saying what to do; a folder without a digest (saved before
+/// pdnav wrote them) gets a warning on stderr, since its damage would go unnoticed. A folder
+/// without weights is left to the loader to report.
+pub fn verify_weights(dir: &Path) -> Result<()> {
+    let weights = dir.join(MODEL_FILE);
+    let digest_path = dir.join(DIGEST_FILE);
+    if !weights.is_file() {
+        return Ok(());
+    }
+    if !digest_path.exists() {
+        eprintln!(
+            "warning: {}: no {DIGEST_FILE} beside it, so damaged weights would go unnoticed (a \
+             folder saved before pdnav wrote digests?); if these weights are the right ones, add \
+             it with `sha256sum {MODEL_FILE} > {DIGEST_FILE}` in {}",
+            weights.display(),
+            dir.display()
+        );
+        return Ok(());
+    }
+    let text = pdnav_core::io::text::read_text(&digest_path)?;
+    let expected = text
+        .split_whitespace()
+        .next()
+        .filter(|d| d.len() == 64 && d.bytes().all(|b| b.is_ascii_hexdigit()))
+        .ok_or_else(|| {
+            Error::bad_file(
+                &digest_path,
+                format!(
+                    "does not start with a SHA-256 (64 hexadecimal digits); write it again with \
+                     `sha256sum {MODEL_FILE} > {DIGEST_FILE}` if the weights are the right ones"
+                ),
+            )
+        })?
+        .to_ascii_lowercase();
+    let found = sha256_hex(&weights)?;
+    if found != expected {
+        return Err(Error::WeightsDigest {
+            path: weights,
+            digest_file: digest_path,
+            expected,
+            found,
+        });
+    }
+    Ok(())
+}
+
+/// The SHA-256 of the file at `path`, in lower-case hexadecimal.
+fn sha256_hex(path: &Path) -> Result<String> {
+    let mut file = std::fs::File::open(path).map_err(Error::io(path))?;
+    let mut hasher = Sha256::new();
+    let mut buffer = vec![0u8; 1 << 20];
+    loop {
+        let n = file.read(&mut buffer).map_err(Error::io(path))?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buffer[..n]);
+    }
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// A JSON object read without one of its keys, so that the configuration type sees its own keys

@@ -4,10 +4,13 @@
 //! RUN/
 //!   run.toml, run.json            the run configuration
 //!   metrics.jsonl                 training and validation records
-//!   checkpoints/last/             model.safetensors, config.json (the model's), optimizer.bpk,
-//!                                 state.json [, ema/ model.safetensors + config.json]
-//!   checkpoints/best/             model.safetensors, config.json, best.json
+//!   checkpoints/last/             model.safetensors (+ .sha256), config.json (the model's),
+//!                                 optimizer.bpk, state.json [, ema/: a model folder]
+//!   checkpoints/best/             model.safetensors (+ .sha256), config.json, best.json
 //! ```
+//!
+//! Each model folder's weights carry their SHA-256, written with its `config.json` and checked
+//! before a resume or an evaluation loads them ([`pdnav_model::model_folder`]).
 //!
 //! Each checkpoint folder is written beside its place and renamed into it ([`pdnav_core::io::atomic`]).
 //! `state.json` holds what a resume needs besides the weights: the step, the schedule's state,

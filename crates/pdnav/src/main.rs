@@ -35,6 +35,8 @@ enum Command {
     Train(cmd::train::Args),
     /// Run a trained model on a recording: trajectory (TUM) and dense velocity (CSV).
     Infer(cmd::infer::Args),
+    /// Track a phone log as it is written (standard input or a growing file): TUM as it goes.
+    Track(cmd::track::Args),
     /// Evaluate trained models on test data: the paper's tables as an HTML/Markdown/JSON report.
     Eval(cmd::eval::Args),
     /// The whole pipeline on simulated (and, if present, real OxIOD) data, ending in a report.
@@ -52,6 +54,7 @@ fn main() {
         Command::Bench(a) => cmd::bench::run(a),
         Command::Train(a) => cmd::train::run(a),
         Command::Infer(a) => cmd::infer::run(a),
+        Command::Track(a) => cmd::track::run(a),
         Command::Eval(a) => cmd::eval::run(a),
         Command::Demo(a) => cmd::demo::run(a),
     };
@@ -77,6 +80,7 @@ fn error_message(e: &anyhow::Error) -> String {
 fn interrupted(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<cancel::Interrupted>()
+            || c.is::<cmd::track::Stopped>()
             || matches!(
                 c.downcast_ref::<pdnav_train::Error>(),
                 Some(pdnav_train::Error::Interrupted { .. })

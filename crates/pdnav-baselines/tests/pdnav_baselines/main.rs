@@ -11,3 +11,4 @@ mod shapes;
 mod support;
 mod targets;
 mod training;
+mod weights_digest;

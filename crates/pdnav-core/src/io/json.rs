@@ -7,9 +7,9 @@ use serde::Serialize;
 
 use crate::{Error, Result};
 
-/// Reads and parses `path`.
+/// Reads and parses `path` (a regular UTF-8 file; a byte-order mark is dropped).
 pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
+    let text = crate::io::text::read_text(path)?;
     parse_json(path, &text)
 }
 

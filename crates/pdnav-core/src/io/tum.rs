@@ -4,13 +4,18 @@
 //!
 //! Position-only files with four columns `t x y z` are accepted too (every line must then have
 //! four), and position-only trajectories are written that way, so that no orientation is ever
-//! invented. Malformed input is an [`Error::Parse`] naming file and line.
+//! invented. Malformed input is an [`Error::Parse`] naming file and line: a value that is not a
+//! number (with any invisible character in it shown), a coordinate beyond
+//! [`MAX_COORDINATE_M`], a quaternion that is not unit up to rounding. A UTF-8 byte-order mark
+//! is dropped; a file that is not UTF-8, or a path that is no regular file, is refused by name.
 
 use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::geometry::{parse_quat, quat_components, QuatOrder};
+use crate::geometry::{quat_components, QuatOrder};
+use crate::io::quaternion::unit_quat_from_file;
+use crate::io::text::{read_text, strip_bom};
 use crate::trajectory::Trajectory;
 use crate::{Error, Result};
 
@@ -19,13 +24,16 @@ pub const TUM_COLUMNS: usize = 8;
 /// Columns of a position-only line.
 pub const TUM_POSITION_COLUMNS: usize = 4;
 
+/// Largest |coordinate| (m) of a position read. No trajectory reaches it, and far beyond it (at
+/// about 1e154 m) squared distances overflow f64, so that the metrics would come out infinite.
+pub const MAX_COORDINATE_M: f64 = 1e12;
+
 const COLUMN_NAMES: [&str; TUM_COLUMNS] = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"];
 
 /// Reads a TUM file.
 pub fn read_tum(path: impl AsRef<Path>) -> Result<Trajectory> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(Error::io(path))?;
-    parse_tum(&text, path)
+    parse_tum(&read_text(path)?, path)
 }
 
 /// Parses TUM text; `path` names the source in errors.
@@ -40,7 +48,7 @@ pub fn parse_tum(text: &str, path: &Path) -> Result<Trajectory> {
     let mut q = Vec::new();
     // (columns, line number) of the first pose line.
     let mut layout: Option<(usize, usize)> = None;
-    for (idx, raw) in text.lines().enumerate() {
+    for (idx, raw) in strip_bom(text).lines().enumerate() {
         let line = idx + 1;
         let content = raw.trim();
         if content.is_empty() || content.starts_with('#') {
@@ -77,23 +85,23 @@ pub fn parse_tum(text: &str, path: &Path) -> Result<Trajectory> {
         };
         let mut v = [0.0; TUM_COLUMNS];
         for (k, field) in fields.iter().enumerate() {
+            let column = format!("column {} ({})", k + 1, COLUMN_NAMES[k]);
             let value: f64 = field.parse().map_err(|_| {
                 err(
                     line,
-                    format!(
-                        "column {} ({}): '{field}' is not a number",
-                        k + 1,
-                        COLUMN_NAMES[k]
-                    ),
+                    format!("{column}: '{field}' is not a number{}", invisible(field)),
                 )
             })?;
             if !value.is_finite() {
+                return Err(err(line, format!("{column}: '{field}' is not finite")));
+            }
+            if (1..4).contains(&k) && value.abs() > MAX_COORDINATE_M {
                 return Err(err(
                     line,
                     format!(
-                        "column {} ({}): '{field}' is not finite",
-                        k + 1,
-                        COLUMN_NAMES[k]
+                        "{column}: {value:e} m is beyond ±{MAX_COORDINATE_M:e} m, which no \
+                         trajectory reaches (a unit mistake or a damaged file?); metrics on it \
+                         would overflow"
                     ),
                 ));
             }
@@ -117,8 +125,8 @@ pub fn parse_tum(text: &str, path: &Path) -> Result<Trajectory> {
         t.push(v[0]);
         p.push(Vector3::new(v[1], v[2], v[3]));
         if columns == TUM_COLUMNS {
-            let quat = parse_quat([v[4], v[5], v[6], v[7]], QuatOrder::Xyzw)
-                .map_err(|e| err(line, format!("orientation: {e}")))?;
+            let quat = unit_quat_from_file([v[4], v[5], v[6], v[7]], QuatOrder::Xyzw)
+                .map_err(|e| err(line, format!("orientation (columns 5-8): {e}")))?;
             q.push(quat);
         }
     }
@@ -133,6 +141,15 @@ pub fn parse_tum(text: &str, path: &Path) -> Result<Trajectory> {
         p,
         q: (columns == TUM_COLUMNS).then_some(q),
     })
+}
+
+/// Shows the characters of a field that is not a number escaped when some are not plain ASCII
+/// (a byte-order mark, a non-breaking space, a control character may not show), or nothing.
+fn invisible(field: &str) -> String {
+    if field.chars().all(|c| c.is_ascii_graphic()) {
+        return String::new();
+    }
+    format!(" (it holds characters beyond plain ASCII, perhaps invisible: {field:?})")
 }
 
 /// Writes a TUM file (with a `#` header line) beside its place and renames it there, so that a

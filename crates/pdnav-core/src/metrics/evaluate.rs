@@ -147,10 +147,47 @@ pub fn evaluate(
         }
         _ => None,
     };
-    Ok(SequenceMetrics {
+    let metrics = SequenceMetrics {
         poses: gt.len(),
         alignment: similarity,
         position,
         orientation,
-    })
+    };
+    check_finite(&metrics, gt, est)?;
+    Ok(metrics)
+}
+
+/// Errors at the first metric that is not finite, naming it and the coordinates behind it:
+/// finite but absurd positions (1e300 m) overflow f64 in squared distances, and an infinite
+/// ATE must not be printed as a result.
+fn check_finite(m: &SequenceMetrics, gt: &Trajectory, est: &Trajectory) -> Result<()> {
+    let sets = [
+        ("position", Some(&m.position)),
+        ("orientation", m.orientation.as_ref()),
+    ];
+    for (quantity, set) in sets {
+        let Some(set) = set else { continue };
+        let mut values = vec![
+            ("ATE".to_string(), set.ate),
+            ("RTE".to_string(), set.rte),
+            ("MCS".to_string(), set.mcs),
+        ];
+        values.extend(set.tlr.map(|v| ("TLR".to_string(), v)));
+        values.extend(
+            set.rpe
+                .iter()
+                .map(|r| (format!("RPE ({})", r.delta), r.value)),
+        );
+        if let Some((name, value)) = values.into_iter().find(|(_, v)| !v.is_finite()) {
+            let largest = |t: &Trajectory| t.p.iter().fold(0.0f64, |a, p| a.max(p.amax()));
+            return Err(Error::invalid(format!(
+                "the {quantity} {name} is {value}: the computation overflowed f64 (the largest \
+                 |coordinate| is {:e} m in the ground truth and {:e} m in the estimate); check \
+                 the trajectories' values and units",
+                largest(gt),
+                largest(est)
+            )));
+        }
+    }
+    Ok(())
 }

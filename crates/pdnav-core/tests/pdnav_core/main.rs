@@ -3,6 +3,7 @@
 
 mod geometry_golden;
 mod geometry_real_data;
+mod io_input_files;
 mod metrics_align;
 mod metrics_evo;
 mod metrics_protocols;

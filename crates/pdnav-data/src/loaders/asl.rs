@@ -13,7 +13,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::geometry::QuatOrder;
 
-use super::rate::{check_gaps, check_increasing, nominal_rate, to_recording_rate};
+use super::rate::{
+    check_gaps, check_increasing, implausible_rate, nominal_rate, to_recording_rate,
+};
 use super::repair::record;
 use super::table::{read_table, Table};
 use crate::recording::{Repair, RepairKind};
@@ -122,9 +124,21 @@ pub(crate) struct Imu {
 }
 
 /// Reads an ASL IMU file (gaps up to `max_gap_s` bridged and reported) and decimates it to the
-/// recording rate.
+/// recording rate. Timestamps whose rate is no IMU's (not nanoseconds) are an error naming the
+/// unit they look like; the ground-truth files are left to their loaders, since motion capture
+/// with dropouts has a low median rate of its own.
 pub(crate) fn read_imu(path: &Path, max_gap_s: f64, repairs: &mut Vec<Repair>) -> Result<Imu> {
     let imu = Stream::read(path, IMU_COLUMNS, repairs)?;
+    if let Some(bad) = implausible_rate(&imu.t, NS_TO_S) {
+        return Err(Error::file(
+            path,
+            format!(
+                "the first column (timestamp, nanoseconds in the ASL format) {}; write the \
+                 timestamps in nanoseconds",
+                bad.describe()
+            ),
+        ));
+    }
     let (rate_hz, factor) = imu.multiple_of_100_hz(max_gap_s, repairs)?;
     let gyro = imu.vec3s(GYRO);
     let accel = imu.vec3s(ACCEL);

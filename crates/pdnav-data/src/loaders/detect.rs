@@ -1,4 +1,5 @@
-//! Which dataset format a path holds, from its layout alone (no file is parsed).
+//! Which dataset format a path holds, from its layout (and, for phone apps' exports, the first
+//! line of their CSVs: both apps can write an `Accelerometer.csv`).
 //!
 //! Rules (the layouts of docs/DATA.md):
 //! * OxIOD: a file `imuN.csv` with `viN.csv` beside it, or a `syn/` folder holding exactly one
@@ -12,6 +13,10 @@
 //! * TLIO: a sequence folder holding `imu0_resampled.npy`.
 //! * ADVIO: a sequence folder holding `ground-truth/pose.csv`, `iphone/accelerometer.csv` and
 //!   `iphone/gyro.csv` (or that `iphone` folder).
+//! * Sensor Logger: a folder or `.zip` holding one of its sensor files (`Gyroscope.csv`,
+//!   `TotalAcceleration.csv`, `Accelerometer.csv`, ...) whose header starts
+//!   `time,seconds_elapsed`.
+//! * phyphox: a folder or `.zip` holding a CSV whose first column is `"Time (s)"`, or such a CSV.
 //! * Phone: never guessed from the layout; name it with `--format phone`.
 
 use std::path::{Path, PathBuf};
@@ -51,6 +56,11 @@ pub enum Format {
     Tumvi,
     Advio,
     Phone,
+    /// Sensor Logger's export: also parsed from its dataset name, "Sensor Logger".
+    #[strum(to_string = "sensor-logger", serialize = "sensor logger")]
+    #[serde(rename = "sensor-logger")]
+    SensorLogger,
+    Phyphox,
 }
 
 impl Format {
@@ -70,6 +80,8 @@ impl Format {
             Format::Tumvi => "TUM-VI",
             Format::Advio => "ADVIO",
             Format::Phone => "phone",
+            Format::SensorLogger => "Sensor Logger",
+            Format::Phyphox => "phyphox",
         }
     }
 }
@@ -86,14 +98,22 @@ pub fn detect(path: &Path) -> Result<Format> {
     if !path.exists() {
         return Err(Error::file(path, "no such file or folder"));
     }
+    if !path.is_dir() {
+        // A FIFO or a device is named as such instead of failing the folder probes.
+        pdnav_core::io::text::check_regular_file(path)?;
+    }
     if path.is_file() {
         if oxiod_partner(path).is_some() {
             return Ok(Format::Oxiod);
         }
+        if let Some(format) = phone_app_export(path)? {
+            return Ok(format);
+        }
         return Err(Error::file(
             path,
-            "not a recognised recording file (an OxIOD imuN.csv needs its viN.csv beside it); \
-             give a sequence folder or --format",
+            "not a recognised recording file (an OxIOD imuN.csv needs its viN.csv beside it, a \
+             phyphox CSV starts with \"Time (s)\", a zip must be a Sensor Logger or phyphox \
+             export); give a sequence folder or --format",
         ));
     }
     if euroc_root(path).is_some() {
@@ -126,11 +146,40 @@ pub fn detect(path: &Path) -> Result<Format> {
             ))
         }
     }
+    if let Some(format) = phone_app_export(path)? {
+        return Ok(format);
+    }
     Err(Error::file(
         path,
-        "no known recording layout found (OxIOD, EuRoC, TUM-VI, RoNIN, RIDI, TLIO, ADVIO); \
-         see docs/DATA.md, or give --format",
+        "no known recording layout found (OxIOD, EuRoC, TUM-VI, RoNIN, RIDI, TLIO, ADVIO, a \
+         Sensor Logger or phyphox export); see docs/DATA.md, or give --format",
     ))
+}
+
+/// The phone app whose export `path` is (a folder, a `.zip`, or a phyphox CSV), if any.
+fn phone_app_export(path: &Path) -> Result<Option<Format>> {
+    use super::app_export::{first_line, is_csv, is_zip, Export};
+    if path.is_file() && is_csv(path) {
+        let line = first_line(path)?;
+        return Ok(super::phyphox::is_header(&line).then_some(Format::Phyphox));
+    }
+    if !(path.is_dir() || is_zip(path)) {
+        return Ok(None);
+    }
+    let mut export = Export::open(path)?;
+    let found = (
+        super::sensor_logger::is_export(&mut export)?,
+        super::phyphox::is_export(&mut export)?,
+    );
+    match found {
+        (true, true) => Err(Error::file(
+            path,
+            "holds both Sensor Logger and phyphox files; give one export per folder",
+        )),
+        (true, false) => Ok(Some(Format::SensorLogger)),
+        (false, true) => Ok(Some(Format::Phyphox)),
+        (false, false) => Ok(None),
+    }
 }
 
 /// For an OxIOD `imuN.csv`, the `viN.csv` beside it (if both exist).
@@ -264,7 +313,18 @@ mod tests {
         let names: Vec<_> = Format::VARIANTS.iter().map(|f| f.name()).collect();
         assert_eq!(
             names,
-            ["oxiod", "euroc", "ridi", "ronin", "tlio", "tumvi", "advio", "phone"]
+            [
+                "oxiod",
+                "euroc",
+                "ridi",
+                "ronin",
+                "tlio",
+                "tumvi",
+                "advio",
+                "phone",
+                "sensor-logger",
+                "phyphox"
+            ]
         );
         for &f in Format::VARIANTS {
             assert_eq!(f.name().parse::<Format>().unwrap(), f);
@@ -276,7 +336,7 @@ mod tests {
         assert_eq!(
             "kitti".parse::<Format>().unwrap_err().to_string(),
             "unknown format \"kitti\" (expected one of oxiod, euroc, ridi, ronin, tlio, tumvi, \
-             advio, phone)"
+             advio, phone, sensor-logger, phyphox)"
         );
         assert_eq!("tum-vi".parse::<Format>().unwrap(), Format::Tumvi);
     }

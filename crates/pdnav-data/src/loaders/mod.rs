@@ -4,7 +4,8 @@
 //! helper modules: reading numeric tables with line numbers (`table`), repairing flagged samples
 //! (`repair`), bringing a stream to 100 Hz (`rate`), the IMU-to-ground-truth calibration
 //! (`imu_to_body`), motion-capture glitch detection (`glitch`), bridging motion-capture dropouts
-//! with the IMU (`dropout`), the ASL `mav0/` layout of EuRoC and TUM-VI (`asl`) and reading
+//! with the IMU (`dropout`), the ASL `mav0/` layout of EuRoC and TUM-VI (`asl`), the folders and
+//! zips of phone apps with their separately clocked sensors (`app_export`) and reading
 //! split-list files (`lists`). Each module uses only the ones below it: the dataset loaders use
 //! the shared steps, [`split`] uses the loaders that have split lists, and this module
 //! dispatches.
@@ -14,12 +15,15 @@ pub mod detect;
 pub mod euroc;
 pub mod oxiod;
 pub mod phone;
+pub mod phyphox;
 pub mod ridi;
 pub mod ronin;
+pub mod sensor_logger;
 pub mod split;
 pub mod tlio;
 pub mod tumvi;
 
+pub(crate) mod app_export;
 pub(crate) mod asl;
 pub(crate) mod coremotion;
 pub(crate) mod dropout;
@@ -59,5 +63,7 @@ pub fn load(path: &Path, format: Option<Format>, options: &LoadOptions) -> Resul
         Format::Tumvi => tumvi::load(path, options),
         Format::Advio => advio::load(path, options),
         Format::Phone => phone::load(path, options),
+        Format::SensorLogger => sensor_logger::load(path, options),
+        Format::Phyphox => phyphox::load(path, options),
     }
 }

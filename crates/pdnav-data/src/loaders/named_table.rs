@@ -5,9 +5,13 @@
 //! missing value, kept as NaN with its row flagged; anything else that is not a finite number is
 //! an error naming file, line and column. Every data line must have as many fields as the header
 //! (a short line is reported as a truncated file). Only the selected columns are parsed, so text
-//! columns elsewhere in the file do no harm.
+//! columns elsewhere in the file do no harm. The file is read as text by
+//! [`pdnav_core::io::text`]: a byte-order mark before the header is dropped, and a path that is no
+//! regular file or text that is not UTF-8 is refused by name.
 
 use std::path::{Path, PathBuf};
+
+use pdnav_core::io::text::read_text;
 
 use super::table::{truncation_hint, Table};
 use crate::{Error, Result};
@@ -74,11 +78,12 @@ pub(crate) fn read_named_table(
     path: &Path,
     select: impl FnOnce(&Header) -> Result<Vec<usize>>,
 ) -> Result<Table> {
-    let bytes = std::fs::read(path).map_err(Error::io(path))?;
+    let text = read_text(path)?;
+    let bytes = text.as_bytes();
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
-        .from_reader(bytes.as_slice());
+        .from_reader(bytes);
     let names: Vec<String> = reader
         .headers()
         .map_err(|e| csv_error(path, e, Some(1)))?
@@ -107,13 +112,13 @@ pub(crate) fn read_named_table(
             Err(e) => {
                 let line = e
                     .position()
-                    .map(|p| lines.line_at(&bytes, p.byte() as usize));
+                    .map(|p| lines.line_at(bytes, p.byte() as usize));
                 return Err(csv_error(path, e, line));
             }
         }
         let line = record
             .position()
-            .map_or(0, |p| lines.line_at(&bytes, p.byte() as usize));
+            .map_or(0, |p| lines.line_at(bytes, p.byte() as usize));
         table.push_row(
             line,
             picked.iter().map(|&j| record.get(j).unwrap_or("")),
@@ -154,22 +159,21 @@ impl LineCounter {
     }
 }
 
-/// A csv error as one naming the file and (where known) the line.
+/// A csv error as one naming the file and (where known) the line, in words.
 fn csv_error(path: &Path, e: csv::Error, line: Option<usize>) -> Error {
-    let line = line.unwrap_or(0);
-    match e.into_kind() {
+    let msg = match e.kind() {
         csv::ErrorKind::UnequalLengths {
             expected_len, len, ..
-        } => Error::parse(
-            path,
-            line,
-            format!(
-                "expected {expected_len} comma-separated columns (as many as the header), found \
-                 {len}{}",
-                truncation_hint(len as usize, expected_len as usize)
-            ),
+        } => format!(
+            "expected {expected_len} comma-separated columns (as many as the header), found \
+             {len}{}",
+            truncation_hint(*len as usize, *expected_len as usize)
         ),
-        other => Error::parse(path, line, format!("{other:?}")),
+        _ => format!("not a readable CSV table: {e}"),
+    };
+    match line {
+        Some(line) => Error::parse(path, line, msg),
+        None => Error::file(path, msg),
     }
 }
 

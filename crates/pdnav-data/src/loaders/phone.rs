@@ -17,9 +17,12 @@
 //! Without positions the recording has no ground truth and no labels. Any rate is accepted (a
 //! rate that is not a multiple of 100 Hz is interpolated onto the next one above before the
 //! anti-alias decimation); rows with empty fields are dropped and gaps up to [`MAX_GAP_S`]
-//! bridged. Two checks catch the usual export mistakes: the accelerometer must average about g
-//! in magnitude (not g units), and with an orientation the world-frame specific force must
-//! average about (0, 0, +g) (not an inverted quaternion, nor iOS's opposite sign).
+//! bridged. Three checks catch the usual export mistakes: the rate the time column implies in
+//! its named unit must be an IMU's (5-2000 Hz: seconds under `time_ms` are refused, naming the
+//! unit they look like), the accelerometer must average about g in magnitude (not g
+//! units), and with an orientation the world-frame specific force must average about (0, 0, +g)
+//! (not an inverted quaternion, nor iOS's opposite sign). An orientation whose norm is not 1 up
+//! to rounding is refused at its line.
 
 use std::path::Path;
 
@@ -28,6 +31,7 @@ use pdnav_core::geometry::{rotate_series, QuatOrder};
 
 use super::named_table::{read_named_table, Header};
 use super::options::LoadOptions;
+use super::rate::{implausible_rate, unit_name, PLAUSIBLE_RATE_HZ};
 use super::synced::Stream;
 use crate::attitude::{estimate_attitude, AttitudeConfig, STANDARD_GRAVITY_M_S2};
 use crate::error::InFile;
@@ -70,6 +74,8 @@ pub const WORLD_GRAVITY_TOLERANCE: f64 = 1.5;
 
 /// Which selected column holds what.
 struct Layout {
+    /// The time column's name as the header writes it, and its unit (s).
+    time_column: String,
     time_scale: f64,
     quat: bool,
     pos: bool,
@@ -89,6 +95,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         )));
     }
     let mut layout = Layout {
+        time_column: String::new(),
         time_scale: 1.0,
         quat: false,
         pos: false,
@@ -99,6 +106,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         .iter()
         .map(|v| v * layout.time_scale)
         .collect();
+    check_time_unit(path, &layout, &t)?;
     let stream = Stream::from_table(&table, &t, MAX_GAP_S)?;
     let vectors = |at: usize| -> Vec<Vector3<f64>> {
         stream.kept.iter().map(|&i| table.vec3(i, at)).collect()
@@ -165,6 +173,7 @@ fn select(h: &Header, layout: &mut Layout) -> Result<Vec<usize>> {
             ),
         )
     })?;
+    layout.time_column = h.names[time].clone();
     layout.time_scale = TIME_COLUMNS
         .iter()
         .find(|(n, _)| h.index(n) == Some(time))
@@ -225,6 +234,36 @@ fn vector_columns<const N: usize>(
             ),
         )),
     }
+}
+
+/// Errors when the times `t` (s, read in the unit the time column names) imply a rate no IMU
+/// has, naming the column, its unit, the rate, and the column name whose unit fits.
+fn check_time_unit(path: &Path, layout: &Layout, t: &[f64]) -> Result<()> {
+    let Some(bad) = implausible_rate(t, layout.time_scale) else {
+        return Ok(());
+    };
+    let rename = bad
+        .likely_unit
+        .and_then(|(_, s)| TIME_COLUMNS.iter().find(|(_, c)| *c == s))
+        .map_or_else(
+            || {
+                let (lo, hi) = PLAUSIBLE_RATE_HZ;
+                format!(
+                    "; no time unit gives {lo}-{hi} Hz: check that the column holds the sample \
+                     times"
+                )
+            },
+            |(name, _)| format!("; if so, name the column {name}"),
+        );
+    Err(Error::file(
+        path,
+        format!(
+            "time column {:?} ({}, as its name says) {}{rename}",
+            layout.time_column,
+            unit_name(layout.time_scale),
+            bad.describe()
+        ),
+    ))
 }
 
 fn check_accel_unit(path: &Path, accel: &[Vector3<f64>]) -> Result<()> {

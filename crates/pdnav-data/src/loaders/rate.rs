@@ -20,6 +20,99 @@ pub(crate) const GAP_PERIODS: f64 = 1.5;
 /// Relative deviation of the measured rate from a multiple of 100 Hz that is still accepted.
 pub(crate) const RATE_TOLERANCE: f64 = 0.02;
 
+/// The native rates an IMU or motion-capture stream can have (Hz). A rate outside them means
+/// the timestamps are not in the unit the file's header or format states: seconds read as
+/// milliseconds give 1000 times the rate, and resampling would keep one sample in a thousand.
+pub(crate) const PLAUSIBLE_RATE_HZ: (f64, f64) = (5.0, 2000.0);
+
+/// Time units a time column may be in, and their length in seconds.
+pub(crate) const TIME_UNITS: [(&str, f64); 4] = [
+    ("seconds", 1.0),
+    ("milliseconds", 1e-3),
+    ("microseconds", 1e-6),
+    ("nanoseconds", 1e-9),
+];
+
+/// A rate no IMU has, implied by timestamps and the unit they were read in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ImplausibleRate {
+    /// The rate implied (Hz).
+    pub rate_hz: f64,
+    /// The unit the values were read in (s).
+    pub unit_s: f64,
+    /// The unit of [`TIME_UNITS`] (name, seconds) that gives a plausible rate, if one does.
+    pub likely_unit: Option<(&'static str, f64)>,
+}
+
+impl ImplausibleRate {
+    /// "implies a native rate of 100000 Hz, but an IMU samples at 5-2000 Hz; read as
+    /// seconds, it would be 100 Hz".
+    pub fn describe(&self) -> String {
+        let (lo, hi) = PLAUSIBLE_RATE_HZ;
+        let mut text = format!(
+            "implies a native rate of {} Hz, but an IMU samples at {lo}-{hi} Hz",
+            short(self.rate_hz)
+        );
+        if let Some((unit, _)) = self.likely_unit {
+            text += &format!(
+                "; read as {unit}, it would be {} Hz",
+                short(self.likely_rate())
+            );
+        }
+        text
+    }
+
+    /// The rate under the likely unit (Hz).
+    fn likely_rate(&self) -> f64 {
+        self.likely_unit
+            .map_or(self.rate_hz, |(_, s)| self.rate_hz * self.unit_s / s)
+    }
+}
+
+/// The name of the time unit of `seconds` in [`TIME_UNITS`] ("seconds" if none matches).
+pub(crate) fn unit_name(seconds: f64) -> &'static str {
+    TIME_UNITS
+        .iter()
+        .find(|(_, s)| *s == seconds)
+        .map_or("seconds", |(name, _)| name)
+}
+
+/// A rate to three significant digits (`200000` for 199998.4, `23.4`, `0.000000150`): the
+/// clock jitter in the last digits says nothing.
+pub(crate) fn short(hz: f64) -> String {
+    if !(hz.is_finite() && hz > 0.0) {
+        return format!("{hz}");
+    }
+    let exponent = hz.log10().floor() as i32;
+    let scale = 10f64.powi(exponent - 2);
+    format!(
+        "{:.*}",
+        (2 - exponent).max(0) as usize,
+        (hz / scale).round() * scale
+    )
+}
+
+/// The implausible rate of times `t` (s) read from values in `unit_s` seconds, or `None` when
+/// the rate is plausible or cannot be told yet (fewer than two finite times, a median step that
+/// is not positive: the order checks report those).
+pub(crate) fn implausible_rate(t: &[f64], unit_s: f64) -> Option<ImplausibleRate> {
+    let finite: Vec<f64> = t.iter().copied().filter(|v| v.is_finite()).collect();
+    let dt = median_interval(&finite).filter(|dt| *dt > 0.0)?;
+    let rate_hz = 1.0 / dt;
+    let plausible = |hz: f64| (PLAUSIBLE_RATE_HZ.0..=PLAUSIBLE_RATE_HZ.1).contains(&hz);
+    if plausible(rate_hz) {
+        return None;
+    }
+    let likely_unit = TIME_UNITS
+        .into_iter()
+        .find(|&(_, s)| s != unit_s && plausible(rate_hz * unit_s / s));
+    Some(ImplausibleRate {
+        rate_hz,
+        unit_s,
+        likely_unit,
+    })
+}
+
 /// The median sample interval of strictly increasing times (s).
 pub(crate) fn median_interval(t: &[f64]) -> Option<f64> {
     let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();

@@ -27,7 +27,8 @@ use std::path::{Path, PathBuf};
 
 use hdf5_reader::Hdf5File;
 use nalgebra::{UnitQuaternion, Vector3};
-use pdnav_core::geometry::{parse_quat, QuatOrder};
+use pdnav_core::geometry::QuatOrder;
+use pdnav_core::io::quaternion::unit_quat_from_file;
 use pdnav_core::io::read_json;
 use serde_json::Value;
 
@@ -92,7 +93,7 @@ pub fn read_info(path: &Path) -> Result<Info> {
     };
     let vec3 = |key: &str| numbers(key, 3).map(|v| Vector3::new(v[0], v[1], v[2]));
     let c = numbers("start_calibration", 4)?;
-    let start_calibration = parse_quat([c[0], c[1], c[2], c[3]], QuatOrder::Wxyz)
+    let start_calibration = unit_quat_from_file([c[0], c[1], c[2], c[3]], QuatOrder::Wxyz)
         .map_err(|e| Error::file(path, format!("key \"start_calibration\" (w, x, y, z): {e}")))?;
     let start_frame = match json.get("start_frame") {
         None => 0,
@@ -236,7 +237,7 @@ impl Columns {
     /// Row `i` as a w, x, y, z quaternion.
     fn quat(&self, h5: &Path, i: usize) -> Result<UnitQuaternion<f64>> {
         let r = self.row(i);
-        parse_quat([r[0], r[1], r[2], r[3]], QuatOrder::Wxyz).map_err(|e| {
+        unit_quat_from_file([r[0], r[1], r[2], r[3]], QuatOrder::Wxyz).map_err(|e| {
             row_error(
                 h5,
                 RowNames::Rows,

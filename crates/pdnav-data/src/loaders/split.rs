@@ -21,11 +21,15 @@ pub fn split_list(format: Format, root: &Path, split: Split) -> Result<SplitList
         Format::Ronin => ronin::split_list(root, split),
         Format::Ridi => ridi::split_list(root, split),
         Format::Tlio => tlio::split_list(root, split),
-        Format::Oxiod | Format::Euroc | Format::Tumvi | Format::Advio | Format::Phone => {
-            Err(Error::Unsupported(format!(
-                "no split lists are read for {} (RoNIN, RIDI and TLIO have them)",
-                format.dataset_name()
-            )))
-        }
+        Format::Oxiod
+        | Format::Euroc
+        | Format::Tumvi
+        | Format::Advio
+        | Format::Phone
+        | Format::SensorLogger
+        | Format::Phyphox => Err(Error::Unsupported(format!(
+            "no split lists are read for {} (RoNIN, RIDI and TLIO have them)",
+            format.dataset_name()
+        ))),
     }
 }

@@ -15,7 +15,10 @@ use std::path::{Path, PathBuf};
 use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::signal::{resample_linear, resample_slerp};
 
-use super::rate::{check_gaps, check_increasing, median_interval, nominal_rate, to_recording_rate};
+use super::rate::{
+    check_gaps, check_increasing, implausible_rate, median_interval, nominal_rate, short,
+    to_recording_rate, PLAUSIBLE_RATE_HZ,
+};
 use super::repair::record;
 use super::table::Table;
 use crate::error::InFile;
@@ -66,8 +69,9 @@ pub(crate) struct Imu {
 
 impl Stream {
     /// Keeps the `complete` rows of `file`, whose times are `t` (s) and whose names in messages
-    /// are `names[i]`; checks that times increase, measures the rate, and errors at a gap longer
-    /// than `max_gap_s`. Dropped rows and bridged gaps are recorded in [`Stream::repairs`].
+    /// are `names[i]`; checks that times increase, measures the rate (which must be an IMU's,
+    /// [`PLAUSIBLE_RATE_HZ`]), and errors at a gap longer than `max_gap_s`. Dropped rows and
+    /// bridged gaps are recorded in [`Stream::repairs`].
     pub fn new(
         file: &Path,
         t: &[f64],
@@ -98,6 +102,17 @@ impl Stream {
         let tk: Vec<f64> = kept.iter().map(|&i| t[i]).collect();
         let lines: Vec<usize> = kept.iter().map(|&i| names[i]).collect();
         check_increasing(file, &tk, &lines).map_err(named)?;
+        if let Some(bad) = implausible_rate(&tk, 1.0) {
+            let (lo, hi) = PLAUSIBLE_RATE_HZ;
+            return Err(Error::file(
+                file,
+                format!(
+                    "the timestamps imply a native rate of {} Hz, but an IMU samples at \
+                     {lo}-{hi} Hz: they are not in the unit this format states (or not times)",
+                    short(bad.rate_hz)
+                ),
+            ));
+        }
         let measured_hz = 1.0 / median_interval(&tk).unwrap_or(f64::NAN);
         let (grid_hz, factor) = match nominal_rate(file, &tk) {
             Ok(nominal) => nominal,

@@ -5,14 +5,16 @@
 //! must have exactly the expected number of fields (a short last line is reported as a truncated
 //! file). An empty field or `nan` (any case) is a *missing* value: it is kept as NaN and the row is
 //! flagged, for the loader to repair or reject. Anything else that is not a finite number is an
-//! error.
+//! error. A quaternion must be unit up to rounding ([`pdnav_core::io::quaternion`]). The file is
+//! read as text by [`pdnav_core::io::text`]: a byte-order mark is dropped, and a path that is no
+//! regular file or text that is not UTF-8 is refused by name.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
-use pdnav_core::geometry::{parse_quat, QuatOrder};
+use pdnav_core::geometry::QuatOrder;
+use pdnav_core::io::quaternion::unit_quat_from_file;
+use pdnav_core::io::text::read_text;
 
 use crate::{Error, Result};
 
@@ -85,7 +87,8 @@ impl Table {
     }
 
     /// Values `at..at + 4` of row `i` as a unit quaternion stored in `order`, or an error naming
-    /// the file, the row's line and `what` (the columns).
+    /// the file, the row's line and `what` (the columns): a norm farther from 1 than rounding
+    /// explains is refused, not normalised.
     pub fn quat(
         &self,
         i: usize,
@@ -94,7 +97,7 @@ impl Table {
         what: &str,
     ) -> Result<UnitQuaternion<f64>> {
         let raw = [0, 1, 2, 3].map(|k| self.get(i, at + k));
-        parse_quat(raw, order)
+        unit_quat_from_file(raw, order)
             .map_err(|e| Error::parse(&self.path, self.lines[i], format!("{what}: {e}")))
     }
 
@@ -121,13 +124,12 @@ impl Table {
 
 /// Reads `path`, expecting `columns` fields on every data line.
 pub(crate) fn read_table(path: &Path, columns: usize) -> Result<Table> {
-    let file = File::open(path).map_err(Error::io(path))?;
+    let text = read_text(path)?;
     let mut table = Table::empty(path, columns);
     let mut total_lines = 0;
-    for (index, line) in BufReader::new(file).lines().enumerate() {
+    for (index, line) in text.lines().enumerate() {
         let line_no = index + 1;
         total_lines = line_no;
-        let line = line.map_err(Error::io(path))?;
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
@@ -174,7 +176,18 @@ fn parse_field(field: &str) -> std::result::Result<f64, String> {
     match field.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(v) => Err(format!("value {v} is not finite")),
-        Err(_) => Err(format!("{field:?} is not a number")),
+        Err(_) => Err(format!("{field:?} is not a number{}", hidden(field))),
+    }
+}
+
+/// A hint for a field that is not a number and holds characters beyond plain ASCII, which a
+/// reader easily misses (a non-breaking space or a stray byte-order mark, escaped in the
+/// message), or nothing.
+fn hidden(field: &str) -> &'static str {
+    if field.is_ascii() {
+        ""
+    } else {
+        " (it holds characters beyond plain ASCII; save the file as plain text)"
     }
 }
 

@@ -18,7 +18,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use ndarray::Array2;
-use pdnav_core::geometry::{parse_quat, rotate_series_inverse, QuatOrder};
+use pdnav_core::geometry::{rotate_series_inverse, QuatOrder};
+use pdnav_core::io::quaternion::unit_quat_from_file;
 use pdnav_core::io::read_json;
 
 use super::lists::{list_file, read_list, Split, SplitList, TRAIN_VAL_TEST_LISTS};
@@ -88,7 +89,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         .iter()
         .map(|&i| {
             let r = row(i);
-            parse_quat(
+            unit_quat_from_file(
                 [r[QUAT], r[QUAT + 1], r[QUAT + 2], r[QUAT + 3]],
                 QuatOrder::Xyzw,
             )

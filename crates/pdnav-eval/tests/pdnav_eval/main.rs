@@ -6,4 +6,5 @@ mod ekf;
 mod errors;
 mod protocols;
 mod stitching;
+mod streaming;
 mod toy_estimator;

@@ -1,5 +1,6 @@
-//! A model directory: `model.safetensors` (the weights, under their module paths) and
-//! `config.json` (the [`PdConfig`] that rebuilds the network), each written atomically.
+//! A model directory: `model.safetensors` (the weights, under their module paths), its SHA-256
+//! `model.safetensors.sha256` and `config.json` (the [`PdConfig`] that rebuilds the network),
+//! each written atomically ([`crate::model_folder`]).
 //!
 //! A frozen CLIP text tower is not copied into the checkpoint: the configuration names the
 //! weights file it came from, and loading reads it from there again.
@@ -16,9 +17,10 @@ use burn::store::{ApplyError, ModuleSnapshot, PathFilter, SafetensorsStore};
 
 pub use crate::model_folder::{CONFIG_FILE, MODEL_FILE};
 
-/// Writes `dir/model.safetensors` and `dir/config.json` (creating `dir`); each file is written
-/// to a temporary sibling and renamed into place, so an interrupted save leaves the previous
-/// checkpoint intact.
+/// Writes `dir/model.safetensors`, its digest and `dir/config.json` (creating `dir`); each file
+/// is written to a temporary sibling and renamed into place, so an interrupted save leaves the
+/// previous checkpoint intact (or, between the weights and their digest, a mismatch that
+/// loading reports).
 pub fn save_pd(dir: &Path, model: &PedestrianDiffusion, cfg: &PdConfig) -> Result<()> {
     cfg.validate()?;
     let vae = model.vae_encoder.config();
@@ -41,10 +43,11 @@ pub fn save_pd(dir: &Path, model: &PedestrianDiffusion, cfg: &PdConfig) -> Resul
 
 /// Reads a model directory written by [`save_pd`] onto `device`.
 ///
-/// Errors name the file and what is wrong: a missing directory or file, a config that does not
-/// parse (serde names the field, line and column; unknown fields are rejected, so a typo is
-/// caught), a tensor missing from the weights or one whose shape differs (both shapes given),
-/// and tensors in the file that the configured model does not have.
+/// Errors name the file and what is wrong: a missing directory or file, weights that do not
+/// match their digest, a config that does not parse (serde names the field, line and column;
+/// unknown fields are rejected, so a typo is caught), a tensor missing from the weights or one
+/// whose shape differs (both shapes given), and tensors in the file that the configured model
+/// does not have.
 pub fn load_pd(dir: &Path, device: &Device) -> Result<(PdConfig, PedestrianDiffusion)> {
     if !dir.is_dir() {
         return Err(Error::bad_file(dir, "no such model directory"));

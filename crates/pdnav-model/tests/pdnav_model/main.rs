@@ -19,3 +19,4 @@ mod unet_params;
 mod unet_parity;
 mod unet_support;
 mod vae_model;
+mod weights_digest;

@@ -5,6 +5,7 @@ use std::fs;
 use std::path::Path;
 
 use burn::prelude::*;
+use pdnav_model::model_folder::DIGEST_FILE;
 use pdnav_model::pedestrian_diffusion::{
     load_pd, param_ids, restore_param_ids, save_pd, PdConfig, PedestrianDiffusion, CONFIG_FILE,
     MODEL_FILE,
@@ -58,7 +59,7 @@ fn a_loaded_model_predicts_exactly_what_the_saved_one_did() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, [CONFIG_FILE, MODEL_FILE]);
+    assert_eq!(names, [CONFIG_FILE, MODEL_FILE, DIGEST_FILE]);
 }
 
 #[test]
@@ -156,6 +157,13 @@ fn mismatched_and_damaged_weights_name_the_tensor() {
 
     saved_tiny(dir.path());
     fs::write(dir.path().join(MODEL_FILE), b"not a safetensors file").unwrap();
+    let err = load_error(dir.path());
+    assert!(
+        err.contains(MODEL_FILE) && err.contains("do not match their digest"),
+        "{err}"
+    );
+    // Without the digest (an older folder), the file itself is found unreadable.
+    fs::remove_file(dir.path().join(DIGEST_FILE)).unwrap();
     let err = load_error(dir.path());
     assert!(
         err.contains(MODEL_FILE) && err.contains("unreadable"),

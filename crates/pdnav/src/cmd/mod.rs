@@ -10,4 +10,5 @@ pub mod metrics;
 pub mod model;
 pub mod parsers;
 pub mod simulate;
+pub mod track;
 pub mod train;

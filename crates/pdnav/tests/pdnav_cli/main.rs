@@ -2,9 +2,11 @@
 
 mod demo;
 mod ekf;
+mod input_checks;
 mod inspect;
 mod metrics;
 mod model;
+mod track;
 
 /// Synthetic OxIOD and EuRoC fixtures laid out under the data sets' names (pdnav-data's).
 #[path = "../../../pdnav-data/tests/pdnav_data/fixture_layout/mod.rs"]
