@@ -20,6 +20,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod bench;
 mod checkpoint;
 mod config;
 mod counts;

@@ -179,6 +179,17 @@ impl InferPaths {
     }
 }
 
+/// The orientation source `infer` runs with: the one asked for, else the one the model was
+/// trained with, else (a model trained on both sources) `device`, what a deployed phone has.
+pub fn default_orientation(
+    asked: Option<OrientationSource>,
+    estimator: &dyn MotionEstimator,
+) -> OrientationSource {
+    asked
+        .or(estimator.info().orientation)
+        .unwrap_or(OrientationSource::Device)
+}
+
 /// `pdnav infer`: `estimator` on the recording at `paths.input`; writes the trajectory (TUM) and
 /// the dense motion (CSV), both staged before either replaces a file.
 pub fn infer_file(
@@ -190,7 +201,7 @@ pub fn infer_file(
 ) -> Result<InferReport> {
     let started = std::time::Instant::now();
     paths.check()?;
-    let orientation = orientation.or(estimator.info().orientation);
+    let orientation = Some(default_orientation(orientation, estimator));
     let recording = load_recording(&paths.input, format, orientation)?;
     let inferred = infer(estimator, &recording, options)?;
     let trajectory = integrate(&inferred.motion, &recording)?;

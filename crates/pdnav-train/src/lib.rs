@@ -23,6 +23,7 @@ pub mod pd_task;
 pub mod pipeline;
 pub mod schedule;
 pub mod seed;
+pub mod step_bench;
 pub mod trainer;
 pub mod vae_task;
 pub mod weights;

@@ -204,14 +204,7 @@ pub fn train<T: Task>(
                 }
             )));
         }
-        let mut grads = GradientsParams::from_grads(loss.total.backward(), &model);
-        if config.clip > 0.0 && config.clip_scope == ClipScope::Global {
-            clip_global_norm(&model, &mut grads, config.clip)?;
-        }
-        model = optim.step(lr, model, grads);
-        if let (Some(decay), Some(avg)) = (config.ema, average.take()) {
-            average = Some(ema::update(avg, &model.valid(), decay));
-        }
+        model = apply_gradients(model, loss.total, &mut optim, &mut average, lr, config)?;
         state.step += 1;
         let epoch = step / per_epoch;
         log.write(&MetricsRecord {
@@ -338,6 +331,73 @@ pub fn train<T: Task>(
         elapsed_s,
         steps_per_s: (state.step - start_step) as f64 / elapsed_s.max(1e-9),
     })
+}
+
+/// Backward of `loss`, the configured gradient clipping, one AdamW step at `lr` and the EMA
+/// update: everything of a step after the loss.
+fn apply_gradients<M: Module + Clone + std::fmt::Debug + 'static>(
+    model: M,
+    loss: Tensor<1>,
+    optim: &mut ModuleOptimizer,
+    average: &mut Option<M>,
+    lr: f64,
+    config: &TrainConfig,
+) -> Result<M> {
+    let mut grads = GradientsParams::from_grads(loss.backward(), &model);
+    if config.clip > 0.0 && config.clip_scope == ClipScope::Global {
+        clip_global_norm(&model, &mut grads, config.clip)?;
+    }
+    let model = optim.step(lr, model, grads);
+    if let (Some(decay), Some(avg)) = (config.ema, average.take()) {
+        *average = Some(ema::update(avg, &model.valid(), decay));
+    }
+    Ok(model)
+}
+
+/// Seconds of each of `iterations` training steps of a fresh `task` model on `batch`, after
+/// `warmup` untimed ones: the loop's own step (loss, backward, clipping, AdamW at `config.lr`,
+/// EMA), the same batch every step, no data loading, validation or checkpoints. For `pdnav
+/// bench --train`.
+pub fn time_training_steps<T: Task>(
+    task: &mut T,
+    batch: &SampleBatch,
+    config: &TrainConfig,
+    warmup: usize,
+    iterations: usize,
+) -> Result<Vec<f64>> {
+    if iterations == 0 {
+        return Err(Error::invalid("bench: iterations must be positive"));
+    }
+    let device = Device::flex().autodiff();
+    device.seed(derive_seed(config.seed, Stream::Init, 0));
+    let mut model = task.init(&device)?;
+    let mut optim = optimizer(config);
+    let mut average = config.ema.map(|_| model.valid());
+    let mut seconds = Vec::with_capacity(iterations);
+    for step in 0..warmup + iterations {
+        let started = Instant::now();
+        let seed = derive_seed(config.seed, Stream::Model, step as u64);
+        device.seed(seed);
+        let loss = task.loss(&model, batch, 0, seed, &device)?;
+        let value = scalar(&loss.total)?;
+        if !value.is_finite() {
+            return Err(Error::invalid(format!(
+                "bench: training loss is {value} at step {step}"
+            )));
+        }
+        model = apply_gradients(
+            model,
+            loss.total,
+            &mut optim,
+            &mut average,
+            config.lr,
+            config,
+        )?;
+        if step >= warmup {
+            seconds.push(started.elapsed().as_secs_f64());
+        }
+    }
+    Ok(seconds)
 }
 
 fn optimizer(config: &TrainConfig) -> ModuleOptimizer {

@@ -43,7 +43,7 @@ pub struct Args {
     #[arg(long, value_parser = super::parsers::named::<Format>())]
     pub format: Option<Format>,
     /// Orientation that rotates the IMU into the world frame: device or ground-truth (default:
-    /// the one the model was trained with, else the dataset's).
+    /// the one the model was trained with; `device` for a model trained on both).
     #[arg(long, value_parser = super::parsers::named::<OrientationSource>())]
     pub orientation: Option<OrientationSource>,
     /// Seed of the sampling noise.

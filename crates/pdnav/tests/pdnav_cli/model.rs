@@ -250,3 +250,79 @@ fn the_model_to_use_runs_on_a_bare_phone_log() {
     let moved = ((last[1] - first[1]).powi(2) + (last[2] - first[2]).powi(2)).sqrt();
     assert!(moved < 5.0, "a phone at rest moved {moved} m");
 }
+
+/// A baseline preset is benched like a PD configuration, with the process's peak memory and,
+/// with `--train`, its training throughput.
+#[test]
+fn bench_times_a_baseline_preset() {
+    let v = json_of(&[
+        "bench",
+        "--config",
+        "ronin-tcn-pd",
+        "--batch",
+        "1,4",
+        "--warmup",
+        "1",
+        "--iters",
+        "2",
+        "--train",
+        "--json",
+    ]);
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for (case, batch) in cases.iter().zip([1, 4]) {
+        assert_eq!(case["config"], "ronin-tcn-pd");
+        assert_eq!(count(case, "batch"), batch);
+        assert!(
+            case["median_ms_per_window"].as_f64().unwrap() > 0.0,
+            "{case}"
+        );
+        assert!(
+            case["process_peak_memory_mb"].as_f64().unwrap() > 1.0,
+            "{case}"
+        );
+        assert!(
+            case["train_windows_per_second"].as_f64().unwrap() > 0.0,
+            "{case}"
+        );
+        assert_eq!(case["train_seconds_per_step"].as_array().unwrap().len(), 2);
+    }
+    let bad = pdnav(&["bench", "--config", "resnet-9000"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("ronin-tcn-pd"));
+}
+
+/// The model to use was trained on both orientation sources: without `--orientation` it runs
+/// on the phone's own attitude (`device`), as a deployed phone would, and on the ground truth's
+/// only when asked.
+#[test]
+fn the_model_to_use_defaults_to_the_device_orientation() {
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/pedestrian-small");
+    let imu = crate::fixture_layout::oxiod_imu();
+    let d = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| {
+        let out = d.path().join("imu1.tum");
+        let mut args = vec![
+            "infer",
+            "--model",
+            model.to_str().unwrap(),
+            "--input",
+            imu.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let run = pdnav(&args);
+        let stdout = String::from_utf8_lossy(&run.stdout).to_string();
+        assert!(
+            run.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        stdout
+    };
+    let default = run(&[]);
+    assert!(default.contains("device orientation"), "{default}");
+    let asked = run(&["--orientation", "ground-truth"]);
+    assert!(asked.contains("ground-truth orientation"), "{asked}");
+}
