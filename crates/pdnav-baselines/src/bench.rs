@@ -42,18 +42,7 @@ pub fn time_forward_pass(
         read_back(model.forward(x.clone())?);
         Ok(start.elapsed())
     };
-    for _ in 0..warmup {
-        pass()?;
-    }
-    let per_window_ms = (0..iterations)
-        .map(|_| pass().map(|d| d.as_secs_f64() * 1e3 / batch as f64))
-        .collect::<Result<Vec<f64>>>()?;
-    Ok(PassTimings {
-        config: name.to_string(),
-        batch,
-        warmup,
-        per_window_ms,
-    })
+    PassTimings::measure(name, batch, warmup, iterations, pass)
 }
 
 /// Forces every tensor of `output` to be computed and copied to the host.

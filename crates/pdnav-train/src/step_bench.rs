@@ -10,7 +10,7 @@ use pdnav_core::signal::WINDOW_SAMPLES;
 use pdnav_data::prompt::PromptTemplate;
 use pdnav_data::windows::{WindowFrame, CHANNELS};
 use pdnav_model::model_folder::TrainingInfo;
-use pdnav_model::pedestrian_diffusion::PdConfig;
+use pdnav_model::pedestrian_diffusion::{median, PdConfig};
 use serde::Serialize;
 
 use crate::baseline_task::{BaselineTask, WINDOW_RATE_HZ};
@@ -36,15 +36,7 @@ pub struct TrainTimings {
 impl TrainTimings {
     /// Windows per second at the median step time.
     pub fn windows_per_second(&self) -> f64 {
-        let mut v = self.seconds_per_step.clone();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        let median = if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        };
-        self.batch as f64 / median
+        self.batch as f64 / median(&self.seconds_per_step)
     }
 }
 

@@ -33,16 +33,32 @@ pub struct PassTimings {
 }
 
 impl PassTimings {
+    /// Runs `pass` `warmup` times untimed, then `iterations` times, each timed pass's duration
+    /// divided over the `batch` windows it ran.
+    pub fn measure<E>(
+        config: impl Into<String>,
+        batch: usize,
+        warmup: usize,
+        iterations: usize,
+        mut pass: impl FnMut() -> std::result::Result<Duration, E>,
+    ) -> std::result::Result<PassTimings, E> {
+        for _ in 0..warmup {
+            pass()?;
+        }
+        let per_window_ms = (0..iterations)
+            .map(|_| pass().map(|d| d.as_secs_f64() * 1e3 / batch as f64))
+            .collect::<std::result::Result<Vec<f64>, E>>()?;
+        Ok(PassTimings {
+            config: config.into(),
+            batch,
+            warmup,
+            per_window_ms,
+        })
+    }
+
     /// Median of the timed iterations, in milliseconds per window.
     pub fn median_ms(&self) -> f64 {
-        let mut v = self.per_window_ms.clone();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        }
+        median(&self.per_window_ms)
     }
 
     pub fn min_ms(&self) -> f64 {
@@ -100,16 +116,41 @@ pub fn time_denoising_pass(
         out.into_data();
         Ok(start.elapsed())
     };
-    for _ in 0..warmup {
-        pass()?;
+    PassTimings::measure(cfg.name.clone(), batch, warmup, iterations, pass)
+}
+
+/// The median of `values` (the mean of the middle two for an even count; NaN for none).
+pub fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
     }
-    let per_window_ms = (0..iterations)
-        .map(|_| pass().map(|d| d.as_secs_f64() * 1e3 / batch as f64))
-        .collect::<Result<Vec<f64>>>()?;
-    Ok(PassTimings {
-        config: cfg.name.clone(),
-        batch,
-        warmup,
-        per_window_ms,
-    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_even_and_no_values() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+
+    #[test]
+    fn measure_runs_the_warm_up_untimed() {
+        let mut calls = 0;
+        let t = PassTimings::measure("x", 4, 2, 3, || -> std::result::Result<Duration, ()> {
+            calls += 1;
+            Ok(Duration::from_millis(8))
+        })
+        .unwrap();
+        assert_eq!(calls, 5);
+        assert_eq!(t.per_window_ms, vec![2.0; 3]);
+    }
 }

@@ -16,7 +16,7 @@ mod model;
 mod noise;
 mod param_ids;
 
-pub use bench::{time_denoising_pass, PassTimings};
+pub use bench::{median, time_denoising_pass, PassTimings};
 pub use checkpoint::{load_pd, save_pd, CONFIG_FILE, MODEL_FILE};
 pub use config::{Objective, PdConfig, REGRESSION_TIMESTEP};
 pub use counts::{ParameterCounts, WindowFlops};
