@@ -50,9 +50,10 @@ use pdnav_core::signal::{anti_alias_taps, decimate_vec3, resample_linear, resamp
 use pdnav_core::trajectory::Trajectory;
 use pdnav_data::attitude::{AttitudeConfig, AttitudeFilter, ImuSample, RestConfig};
 use pdnav_data::loaders::phone::{
-    ACCEL_NORM_RANGE, ACC_COLUMNS, GYRO_COLUMNS, MAX_GAP_S, POS_COLUMNS, QUAT_COLUMNS,
+    column_set, ACCEL_NORM_RANGE, ACC_COLUMNS, GYRO_COLUMNS, MAX_GAP_S, POS_COLUMNS, QUAT_COLUMNS,
     TIME_COLUMNS, WORLD_GRAVITY_TOLERANCE,
 };
+use pdnav_data::loaders::{parse_field, PLAUSIBLE_RATE_HZ, RATE_TOLERANCE};
 use pdnav_data::windows::WINDOW_LENGTH;
 use pdnav_data::{
     Calibration, Metadata, OrientationSource, Provenance, Recording, RECORDING_RATE_HZ,
@@ -63,12 +64,9 @@ use crate::{Error, Result};
 
 /// Intervals between the first rows over which the rate is measured (1 s at 100 Hz).
 pub const RATE_INTERVALS: usize = 100;
-/// Relative deviation of a measured rate from a multiple of 100 Hz that still counts as that
-/// multiple (the loaders' own tolerance).
-const RATE_TOLERANCE: f64 = 0.02;
-/// The fastest rate accepted (Hz), as the loaders': a faster one means times in a smaller unit
+/// The fastest rate accepted (Hz), the loaders': a faster one means times in a smaller unit
 /// than the column's name says, and an anti-alias filter as long as the factor is large.
-pub const MAX_RATE_HZ: f64 = 2000.0;
+pub const MAX_RATE_HZ: f64 = PLAUSIBLE_RATE_HZ.1;
 /// Slack of the loaders' grid count (`pdnav_core::signal::uniform_grid`).
 const GRID_SLACK: f64 = 1e-9;
 
@@ -192,7 +190,7 @@ impl PhoneCsv {
             }
         };
         let required = |sets: &[[&'static str; 3]]| -> Result<[usize; 3]> {
-            columns(&names, sets, &error)?.ok_or_else(|| {
+            column_set(&names, sets).map_err(&error)?.ok_or_else(|| {
                 let first: Vec<&str> = sets.iter().map(|s| s[0]).collect();
                 error(format!(
                     "no one of the columns {first:?} in the header (columns: {})",
@@ -202,8 +200,8 @@ impl PhoneCsv {
         };
         let acc = required(&ACC_COLUMNS)?;
         let gyro = required(&GYRO_COLUMNS)?;
-        let quat = columns(&names, &QUAT_COLUMNS, &error)?;
-        let pos = columns(&names, &POS_COLUMNS, &error)?;
+        let quat = column_set(&names, &QUAT_COLUMNS).map_err(&error)?;
+        let pos = column_set(&names, &POS_COLUMNS).map_err(&error)?;
         Ok(PhoneCsv {
             source: source.to_path_buf(),
             names,
@@ -289,48 +287,6 @@ impl PhoneCsv {
             orientation,
             position,
         }))
-    }
-}
-
-/// The columns of whichever name set of one quantity `names` has: `None` without any, an
-/// error for an incomplete set or two sets.
-fn columns<const N: usize>(
-    names: &[String],
-    sets: &[[&'static str; N]],
-    error: &dyn Fn(String) -> Error,
-) -> Result<Option<[usize; N]>> {
-    let index = |name: &str| names.iter().position(|n| n.eq_ignore_ascii_case(name));
-    let present: Vec<&[&str; N]> = sets
-        .iter()
-        .filter(|set| set.iter().any(|n| index(n).is_some()))
-        .collect();
-    match present.as_slice() {
-        [] => Ok(None),
-        [set] => {
-            let mut out = [0; N];
-            for (o, name) in out.iter_mut().zip(set.iter()) {
-                *o = index(name).ok_or_else(|| {
-                    error(format!("has some of the columns {set:?} but not {name:?}"))
-                })?;
-            }
-            Ok(Some(out))
-        }
-        many => Err(error(format!(
-            "columns {} name the same quantity; keep one set",
-            many.iter().map(|s| s[0]).collect::<Vec<_>>().join(", ")
-        ))),
-    }
-}
-
-/// A finite number, or NaN for a missing value (an empty field or `nan`).
-fn parse_field(field: &str) -> std::result::Result<f64, String> {
-    if field.is_empty() || field.eq_ignore_ascii_case("nan") {
-        return Ok(f64::NAN);
-    }
-    match field.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        Ok(v) => Err(format!("value {v} is not finite")),
-        Err(_) => Err(format!("{field:?} is not a number")),
     }
 }
 

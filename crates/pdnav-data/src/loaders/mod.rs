@@ -44,6 +44,8 @@ use std::path::Path;
 
 pub use detect::{detect, Format};
 pub use options::LoadOptions;
+pub use rate::{PLAUSIBLE_RATE_HZ, RATE_TOLERANCE};
+pub use table::parse_field;
 
 use crate::recording::Recording;
 use crate::Result;

@@ -206,32 +206,34 @@ fn vector_columns<const N: usize>(
     h: &Header,
     sets: &[[&'static str; N]],
 ) -> Result<Option<[usize; N]>> {
+    column_set(&h.names, sets).map_err(|msg| Error::parse(&h.path, 1, msg))
+}
+
+/// The columns among header `names` (ASCII case ignored) of whichever name set of one quantity
+/// is present: `None` when no column of any set is, a message when a set is incomplete or two
+/// sets are present. `pdnav track`'s streaming reader resolves its header with it too.
+pub fn column_set<const N: usize>(
+    names: &[String],
+    sets: &[[&'static str; N]],
+) -> std::result::Result<Option<[usize; N]>, String> {
+    let index = |name: &str| names.iter().position(|n| n.eq_ignore_ascii_case(name));
     let present: Vec<&[&str; N]> = sets
         .iter()
-        .filter(|set| set.iter().any(|n| h.index(n).is_some()))
+        .filter(|set| set.iter().any(|n| index(n).is_some()))
         .collect();
     match present.as_slice() {
         [] => Ok(None),
         [set] => {
             let mut out = [0; N];
             for (o, name) in out.iter_mut().zip(set.iter()) {
-                *o = h.index(name).ok_or_else(|| {
-                    Error::parse(
-                        &h.path,
-                        1,
-                        format!("has some of the columns {set:?} but not {name:?}"),
-                    )
-                })?;
+                *o = index(name)
+                    .ok_or_else(|| format!("has some of the columns {set:?} but not {name:?}"))?;
             }
             Ok(Some(out))
         }
-        many => Err(Error::parse(
-            &h.path,
-            1,
-            format!(
-                "columns {} name the same quantity; keep one set",
-                many.iter().map(|s| s[0]).collect::<Vec<_>>().join(", ")
-            ),
+        many => Err(format!(
+            "columns {} name the same quantity; keep one set",
+            many.iter().map(|s| s[0]).collect::<Vec<_>>().join(", ")
         )),
     }
 }

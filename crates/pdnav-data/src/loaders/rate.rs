@@ -18,12 +18,12 @@ use crate::{Error, Result};
 pub(crate) const GAP_PERIODS: f64 = 1.5;
 
 /// Relative deviation of the measured rate from a multiple of 100 Hz that is still accepted.
-pub(crate) const RATE_TOLERANCE: f64 = 0.02;
+pub const RATE_TOLERANCE: f64 = 0.02;
 
 /// The native rates an IMU or motion-capture stream can have (Hz). A rate outside them means
 /// the timestamps are not in the unit the file's header or format states: seconds read as
 /// milliseconds give 1000 times the rate, and resampling would keep one sample in a thousand.
-pub(crate) const PLAUSIBLE_RATE_HZ: (f64, f64) = (5.0, 2000.0);
+pub const PLAUSIBLE_RATE_HZ: (f64, f64) = (5.0, 2000.0);
 
 /// Time units a time column may be in, and their length in seconds.
 pub(crate) const TIME_UNITS: [(&str, f64); 4] = [

@@ -168,8 +168,9 @@ pub(super) fn truncation_hint(found: usize, columns: usize) -> &'static str {
     }
 }
 
-/// A finite number, or NaN for a missing value (empty field or `nan`).
-fn parse_field(field: &str) -> std::result::Result<f64, String> {
+/// A finite number, or NaN for a missing value (empty field or `nan`); the message of anything
+/// else points out characters beyond plain ASCII.
+pub fn parse_field(field: &str) -> std::result::Result<f64, String> {
     if field.is_empty() || field.eq_ignore_ascii_case("nan") {
         return Ok(f64::NAN);
     }
