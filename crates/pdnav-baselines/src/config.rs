@@ -12,6 +12,15 @@ use crate::ronin_resnet::ResnetNetworkConfig;
 use crate::ronin_tcn::RoninTcnConfig;
 use crate::{check_positive, invalid, Result};
 
+/// The most FLOPs per window a baseline may need: 22× the largest preset (`ronin-tcn`, 4.5e8).
+/// Refusing more keeps every size a configuration gives (a damaged `config.json`, a typo of
+/// three zeros) from overflowing the network's size arithmetic or allocating without bound.
+pub const MAX_WINDOW_FLOPS: f64 = 1e10;
+
+/// The rates a network's input may have (Hz): an IMU's, as pdnav-data's loaders accept them
+/// (`PLAUSIBLE_RATE_HZ`).
+const INPUT_RATE_HZ: (f64, f64) = (5.0, 2000.0);
+
 /// A baseline: what it sees, predicts and is trained with.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -352,9 +361,12 @@ impl BaselineConfig {
             return Err(invalid("name must not be empty"));
         }
         let i = &self.input;
-        if !(i.rate_hz.is_finite() && i.rate_hz > 0.0) {
+        // An IMU's rate: the windows a network reads are resampled from 100 Hz ones, so a rate
+        // near zero would ask for an unbounded span of them.
+        let (lowest, highest) = INPUT_RATE_HZ;
+        if !(lowest..=highest).contains(&i.rate_hz) {
             return Err(invalid(format!(
-                "input.rate_hz must be positive, got {}",
+                "input.rate_hz must be an IMU's rate, {lowest} to {highest} Hz, got {}",
                 i.rate_hz
             )));
         }
@@ -364,6 +376,13 @@ impl BaselineConfig {
             ("input.test_stride", i.test_stride.unwrap_or(1)),
         ])?;
         self.network.validate(i.window)?;
+        let flops = self.network_flops();
+        if flops.is_nan() || flops > MAX_WINDOW_FLOPS {
+            return Err(invalid(format!(
+                "network.{} would need {flops:.3e} FLOPs per window, more than the                  {MAX_WINDOW_FLOPS:e} a baseline may (the largest preset needs 4.5e8): a size in                  the configuration is wrong",
+                self.network.name()
+            )));
+        }
         self.validate_target()?;
         self.validate_loss()?;
         self.recipe.validate()
@@ -382,7 +401,7 @@ impl BaselineConfig {
             },
             TargetKind::Polar { stride } => {
                 let window = self.input.window;
-                if stride == 0 || 3 * stride > window {
+                if stride == 0 || stride.saturating_mul(3) > window {
                     return Err(invalid(format!(
                         "target.polar.stride must be 1 to window/3 = {} (the chord and the one \
                          before it must fit the window), got {stride}",
@@ -427,7 +446,7 @@ impl BaselineConfig {
             LossKind::CumsumMse => matches!(emits, Emits::Dense { .. }),
             LossKind::GlobalPosition { mode } => {
                 if let GlobalPositionMode::Part { history } = mode {
-                    if history == 0 || history + 1 >= self.input.window {
+                    if history == 0 || history.saturating_add(1) >= self.input.window {
                         return Err(invalid(format!(
                             "loss.global_position.part.history must be 1 to window − 2 = {}, \
                              got {history}",
@@ -535,5 +554,55 @@ impl Recipe {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::BaselinePreset;
+
+    /// Fuzzing (tests/pdnav_cli/fuzz.rs, `model_folder`, seed 0 case 2045) found a `config.json`
+    /// whose TCN kernel was 2^64 − 1 overflowing the weight-norm initialisation: sizes beyond
+    /// the FLOPs budget are refused by validation, naming the network; so are rates no IMU has.
+    #[test]
+    fn fuzz_findings_are_refused_not_overflowed() {
+        let mut tcn = BaselinePreset::RoninTcnPd.config();
+        let Architecture::RoninTcn(c) = &mut tcn.network else {
+            unreachable!()
+        };
+        c.kernel = usize::MAX;
+        let e = tcn.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("network.ronin_tcn") && e.contains("FLOPs"),
+            "{e}"
+        );
+        for blocks in [vec![3, 4, usize::MAX, 3], vec![1; 17]] {
+            let mut resnet = BaselinePreset::RoninResnetPd.config();
+            let Architecture::RoninResnet(c) = &mut resnet.network else {
+                unreachable!()
+            };
+            c.backbone.blocks = blocks;
+            assert!(resnet.validate().is_err());
+        }
+        let mut ionet = BaselinePreset::Ionet.config();
+        let window = std::mem::replace(&mut ionet.input.window, usize::MAX);
+        assert!(ionet.validate().is_err());
+        ionet.input.window = window;
+        let TargetKind::Polar { stride } = &mut ionet.target else {
+            unreachable!()
+        };
+        *stride = usize::MAX;
+        let e = ionet.validate().unwrap_err().to_string();
+        assert!(e.contains("polar.stride"), "{e}");
+        // Seed 0 case 6902: a rate of 1e-300 Hz overflowed the span of 100 Hz samples a window
+        // reads.
+        let mut tlio = BaselinePreset::TlioPd.config();
+        tlio.input.rate_hz = 1e-300;
+        let e = tlio.validate().unwrap_err().to_string();
+        assert!(e.contains("input.rate_hz"), "{e}");
+        for preset in <BaselinePreset as strum::VariantArray>::VARIANTS {
+            preset.config().validate().unwrap();
+        }
     }
 }

@@ -78,8 +78,15 @@ impl BaselineConfig {
     /// TCN's 16×) these (§0.4).
     pub fn window_flops(&self) -> Result<u64> {
         self.validate()?;
+        Ok(self.network_flops() as u64)
+    }
+
+    /// [`Self::window_flops`] of a network whose fields are checked, in floating point: exact
+    /// for any network pdnav builds, and without overflow for any configuration (the check
+    /// against [`MAX_WINDOW_FLOPS`](crate::MAX_WINDOW_FLOPS) relies on it).
+    pub(crate) fn network_flops(&self) -> f64 {
         let w = self.input.window;
-        Ok(match &self.network {
+        match &self.network {
             Architecture::RoninResnet(c) => c.flops(w, 1),
             Architecture::Tlio(c) => c.flops(w, 2),
             Architecture::RoninLstm(c) => c.flops(w),
@@ -87,7 +94,7 @@ impl BaselineConfig {
             Architecture::Ionet(c) => c.flops(w),
             Architecture::Ionet6Dof(c) => c.flops(w),
             Architecture::Llio(c) => c.flops(w),
-        })
+        }
     }
 }
 

@@ -47,12 +47,11 @@ impl FcHeadConfig {
     }
 
     /// FLOPs (2·MAC) for trunk features of `planes` × `length`.
-    pub(crate) fn flops(&self, planes: usize, length: usize) -> u64 {
-        let macs = length * self.trans_planes * planes
-            + self.trans_planes * length * self.fc_dim
-            + self.fc_dim * self.fc_dim
-            + self.fc_dim * self.outputs;
-        2 * macs as u64
+    pub(crate) fn flops(&self, planes: f64, length: usize) -> f64 {
+        let (trans, fc, length) = (self.trans_planes as f64, self.fc_dim as f64, length as f64);
+        let macs =
+            length * trans * planes + trans * length * fc + fc * fc + fc * self.outputs as f64;
+        2.0 * macs
     }
 }
 

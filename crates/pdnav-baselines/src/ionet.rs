@@ -74,9 +74,9 @@ impl IonetConfig {
     }
 
     /// FLOPs (2·MAC) for a window of `window` samples.
-    pub(crate) fn flops(&self, window: usize) -> u64 {
+    pub(crate) fn flops(&self, window: usize) -> f64 {
         Lstm::flops(IMU_CHANNELS, self.hidden, self.layers, true, window)
-            + 2 * (2 * self.hidden * self.outputs) as u64
+            + 4.0 * self.hidden as f64 * self.outputs as f64
     }
 }
 
@@ -168,15 +168,21 @@ impl Ionet6DofConfig {
     }
 
     /// FLOPs (2·MAC) for a window of `window` samples.
-    pub(crate) fn flops(&self, window: usize) -> u64 {
+    pub(crate) fn flops(&self, window: usize) -> f64 {
         let Some([l1, l2, steps]) = self.lengths(window) else {
-            return 0;
+            return 0.0;
         };
-        let c = self.conv_channels;
-        let convs = 2 * (l1 * c * AXES * self.kernel + l2 * c * c * self.kernel);
-        let heads = 2 * self.hidden * (DISPLACEMENT + QUATERNION);
-        2 * (convs + heads) as u64
-            + Lstm::flops(2 * c, self.hidden, IONET6DOF_LSTM_LAYERS, true, steps)
+        let (c, kernel) = (self.conv_channels as f64, self.kernel as f64);
+        let convs = 2.0 * (l1 as f64 * c * AXES as f64 * kernel + l2 as f64 * c * c * kernel);
+        let heads = 2.0 * self.hidden as f64 * (DISPLACEMENT + QUATERNION) as f64;
+        2.0 * (convs + heads)
+            + Lstm::flops(
+                self.conv_channels.saturating_mul(2),
+                self.hidden,
+                IONET6DOF_LSTM_LAYERS,
+                true,
+                steps,
+            )
     }
 }
 

@@ -45,7 +45,7 @@ pub use checkpoint::{load_baseline, save_baseline, CONFIG_FILE, MODEL_FILE};
 pub use config::{
     Architecture, Augmentation, BaselineConfig, ChannelOrder, EarlyStopping, GlobalPositionMode,
     InputFrame, InputSpec, LossKind, Optimizer, Recipe, Schedule, Stage, Stamp, TargetKind,
-    Trajectory,
+    Trajectory, MAX_WINDOW_FLOPS,
 };
 pub use counts::{trainable_params, ParameterCounts};
 pub use fc_head::FcHeadConfig;

@@ -58,14 +58,14 @@ impl LlioConfig {
     }
 
     /// FLOPs (2·MAC) for a window of `window` samples.
-    pub(crate) fn flops(&self, window: usize) -> u64 {
-        let (f, patches) = (self.features, window / self.patch_len);
-        let layer = patches * patches * f + 2 * patches * f * self.expansion * f;
-        let macs = patches * self.patch_len * IMU_CHANNELS * f
-            + self.layers * layer
-            + self.regression_layers * f * f
-            + 2 * f * self.outputs;
-        2 * macs as u64
+    pub(crate) fn flops(&self, window: usize) -> f64 {
+        let (f, patches) = (self.features as f64, (window / self.patch_len) as f64);
+        let layer = patches * patches * f + 2.0 * patches * f * self.expansion as f64 * f;
+        let macs = patches * self.patch_len as f64 * IMU_CHANNELS as f64 * f
+            + self.layers as f64 * layer
+            + self.regression_layers as f64 * f * f
+            + 2.0 * f * self.outputs as f64;
+        2.0 * macs
     }
 }
 

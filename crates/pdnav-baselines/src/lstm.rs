@@ -70,11 +70,6 @@ impl LstmDirection {
         }
         Tensor::stack(outputs, 1)
     }
-
-    /// Multiply-accumulates of the gate products per time step.
-    fn macs_per_step(input: usize, hidden: usize) -> usize {
-        GATES * hidden * (input + hidden)
-    }
 }
 
 /// One layer: a forward direction and, if bidirectional, a backward one.
@@ -141,15 +136,17 @@ impl Lstm {
         layers: usize,
         bidirectional: bool,
         steps: usize,
-    ) -> u64 {
-        let directions = if bidirectional { 2 } else { 1 };
-        let macs: usize = (0..layers)
-            .map(|l| {
-                let d_in = if l == 0 { input } else { directions * hidden };
-                directions * LstmDirection::macs_per_step(d_in, hidden)
-            })
-            .sum();
-        2 * (macs * steps) as u64
+    ) -> f64 {
+        let directions = if bidirectional { 2.0 } else { 1.0 };
+        let hidden = hidden as f64;
+        // GATES·h·(d_in + h) per direction and step; every layer after the first reads the
+        // directions' outputs.
+        let step = |d_in: f64| directions * GATES as f64 * hidden * (d_in + hidden);
+        let macs = match layers {
+            0 => 0.0,
+            _ => step(input as f64) + (layers - 1) as f64 * step(directions * hidden),
+        };
+        2.0 * macs * steps as f64
     }
 }
 

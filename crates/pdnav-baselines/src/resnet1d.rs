@@ -32,9 +32,9 @@ pub struct ResnetConfig {
 impl ResnetConfig {
     pub(crate) fn validate(&self, field: &str) -> Result<()> {
         check_positive(&[(&format!("{field}.base_planes"), self.base_planes)])?;
-        if self.blocks.is_empty() || self.blocks.contains(&0) {
+        if self.blocks.is_empty() || self.blocks.contains(&0) || self.blocks.len() > 16 {
             return Err(invalid(format!(
-                "{field}.blocks must list at least one group, each of at least one block, got {:?}",
+                "{field}.blocks must list 1 to 16 groups, each of at least one block, got {:?}",
                 self.blocks
             )));
         }
@@ -62,25 +62,32 @@ impl ResnetConfig {
         (0..self.blocks.len()).fold(halved(window), |l, _| halved(l))
     }
 
-    /// FLOPs (2·MAC) of the convolutions for one window.
-    pub(crate) fn flops(&self, window: usize) -> u64 {
+    /// Channels out of the last group, in floating point (for [`Self::flops`]).
+    pub(crate) fn out_planes_f64(&self) -> f64 {
+        self.base_planes as f64 * 2f64.powi(self.blocks.len() as i32 - 1)
+    }
+
+    /// FLOPs (2·MAC) of the convolutions for one window, in floating point so that no size
+    /// overflows (the first block of a group may downsample; the others are alike).
+    pub(crate) fn flops(&self, window: usize) -> f64 {
         let mut length = halved(window);
-        let mut macs = length * self.base_planes * IMU_CHANNELS * STEM_KERNEL;
+        let base = self.base_planes as f64;
+        let kernel = self.kernel as f64;
+        let mut macs = length as f64 * base * (IMU_CHANNELS * STEM_KERNEL) as f64;
         length = halved(length);
-        let mut planes_in = self.base_planes;
+        let mut planes_in = base;
         for (group, &blocks) in self.blocks.iter().enumerate() {
-            let planes = self.planes(group);
-            for block in 0..blocks {
-                let stride = block_stride(group, block);
-                let out = if stride == 2 { halved(length) } else { length };
-                macs += out * planes * (planes_in + planes) * self.kernel;
-                if stride != 1 || planes_in != planes {
-                    macs += out * planes * planes_in;
-                }
-                (length, planes_in) = (out, planes);
+            let planes = base * 2f64.powi(group as i32);
+            let out = halved_if(length, block_stride(group, 0) == 2);
+            let (first, rest) = (out as f64, (blocks - 1) as f64 * out as f64);
+            macs += first * planes * (planes_in + planes) * kernel;
+            if block_stride(group, 0) != 1 || planes_in != planes {
+                macs += first * planes * planes_in;
             }
+            macs += rest * planes * 2.0 * planes * kernel;
+            (length, planes_in) = (out, planes);
         }
-        2 * macs as u64
+        2.0 * macs
     }
 
     pub(crate) fn init(&self, device: &Device) -> Resnet1d {
@@ -137,6 +144,14 @@ fn block_stride(group: usize, block: usize) -> usize {
 /// The length after a stride-2 layer of odd kernel k padded by k/2: ⌊(L − 1)/2⌋ + 1.
 fn halved(length: usize) -> usize {
     length.saturating_sub(1) / 2 + 1
+}
+
+fn halved_if(length: usize, stride_2: bool) -> usize {
+    if stride_2 {
+        halved(length)
+    } else {
+        length
+    }
 }
 
 /// A bias-free convolution, kaiming-normal (fan_out, gain √2) as RoNIN's and TLIO's.

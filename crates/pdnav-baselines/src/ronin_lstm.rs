@@ -42,15 +42,16 @@ impl RoninLstmConfig {
 
     /// Features per sample into the LSTM: the input and its bilinear form.
     fn mixed(&self) -> usize {
-        IMU_CHANNELS + self.bilinear_features
+        IMU_CHANNELS.saturating_add(self.bilinear_features)
     }
 
     /// FLOPs (2·MAC) for a window of `window` samples.
-    pub(crate) fn flops(&self, window: usize) -> u64 {
-        let per_sample = self.bilinear_features * IMU_CHANNELS * IMU_CHANNELS
-            + (self.mixed() + self.hidden) * self.head_features
-            + self.head_features * self.outputs;
-        2 * (per_sample * window) as u64
+    pub(crate) fn flops(&self, window: usize) -> f64 {
+        let (bilinear, head) = (self.bilinear_features as f64, self.head_features as f64);
+        let per_sample = bilinear * (IMU_CHANNELS * IMU_CHANNELS) as f64
+            + (self.mixed() as f64 + self.hidden as f64) * head
+            + head * self.outputs as f64;
+        2.0 * per_sample * window as f64
             + Lstm::flops(self.mixed(), self.hidden, self.layers, false, window)
     }
 }

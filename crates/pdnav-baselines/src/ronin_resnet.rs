@@ -34,11 +34,12 @@ impl ResnetNetworkConfig {
     }
 
     /// FLOPs (2·MAC) of the trunk and `heads` heads for one window.
-    pub(crate) fn flops(&self, window: usize, heads: u64) -> u64 {
-        let head = self
-            .head
-            .flops(self.backbone.out_planes(), self.backbone.out_length(window));
-        self.backbone.flops(window) + heads * head
+    pub(crate) fn flops(&self, window: usize, heads: u32) -> f64 {
+        let head = self.head.flops(
+            self.backbone.out_planes_f64(),
+            self.backbone.out_length(window),
+        );
+        self.backbone.flops(window) + f64::from(heads) * head
     }
 }
 

@@ -46,19 +46,21 @@ impl RoninTcnConfig {
 
     /// FLOPs (2·MAC) for a window of `window` samples. Each dilated convolution is counted as
     /// run: over the window padded on both sides, `window + (k − 1)·d` outputs before the chomp.
-    pub(crate) fn flops(&self, window: usize) -> u64 {
-        let mut c_in = IMU_CHANNELS;
-        let mut macs = 0;
+    pub(crate) fn flops(&self, window: usize) -> f64 {
+        let (window, kernel) = (window as f64, self.kernel as f64);
+        let mut c_in = IMU_CHANNELS as f64;
+        let mut macs = 0.0;
         for (i, &c) in self.channels.iter().enumerate() {
-            let computed = window + (self.kernel - 1) * (1 << i);
-            macs += computed * c * (c_in + c) * self.kernel;
+            let c = c as f64;
+            let computed = window + (kernel - 1.0) * 2f64.powi(i as i32);
+            macs += computed * c * (c_in + c) * kernel;
             if c_in != c {
                 macs += window * c * c_in;
             }
             c_in = c;
         }
-        macs += window * self.outputs * c_in;
-        2 * macs as u64
+        macs += window * self.outputs as f64 * c_in;
+        2.0 * macs
     }
 }
 

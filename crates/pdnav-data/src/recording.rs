@@ -225,6 +225,9 @@ pub struct Provenance {
     pub native_rate_hz: f64,
     pub calibration: Calibration,
     pub repairs: Vec<Repair>,
+    /// What the input lacked and what was done instead (no orientation recorded: pdnav's
+    /// attitude filter; a magnetometer used or not, and why), in words for `pdnav inspect`.
+    pub notes: Vec<String>,
 }
 
 /// The training labels of a recording, in the world frame of its input

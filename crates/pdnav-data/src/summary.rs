@@ -24,6 +24,8 @@ pub struct RecordingSummary {
     pub calibration: CalibrationSummary,
     pub metadata: Metadata,
     pub repairs: Vec<Repair>,
+    /// What the input lacked and what was done instead.
+    pub notes: Vec<String>,
     pub files: Vec<PathBuf>,
 }
 
@@ -91,6 +93,7 @@ impl Recording {
             },
             metadata: self.metadata.clone(),
             repairs: self.provenance.repairs.clone(),
+            notes: self.provenance.notes.clone(),
             files: self.provenance.files.clone(),
         }
     }

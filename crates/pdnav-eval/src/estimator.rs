@@ -202,6 +202,12 @@ pub trait MotionEstimator: std::fmt::Debug {
     /// The motion of every sample (or window) of `recording`.
     fn predict(&self, recording: &Recording, request: &PredictRequest) -> Result<Prediction>;
 
+    /// Whether it has an answer for `recording` at all: a reference that exists for some data
+    /// sets only (ADVIO's ARKit track) is scored on those, and its run lists only them.
+    fn covers(&self, _recording: &Recording) -> bool {
+        true
+    }
+
     /// FLOPs of one window at `steps` sampler steps (the default when `None`); `None` where
     /// not counted.
     fn flops_per_window(&self, _steps: Option<usize>) -> Option<f64> {
@@ -246,6 +252,10 @@ impl<T: MotionEstimator + ?Sized> MotionEstimator for Arc<T> {
 
     fn predict(&self, recording: &Recording, request: &PredictRequest) -> Result<Prediction> {
         (**self).predict(recording, request)
+    }
+
+    fn covers(&self, recording: &Recording) -> bool {
+        (**self).covers(recording)
     }
 
     fn flops_per_window(&self, steps: Option<usize>) -> Option<f64> {

@@ -207,7 +207,15 @@ impl Runner<'_> {
         what: &str,
     ) -> Result<Vec<SequenceResult>> {
         let overlay = !entry.estimator.info().reference;
+        let covered = |r: &&SourcedRecording| {
+            let covers = entry.estimator.covers(&r.recording);
+            if !covers {
+                self.bar.inc(1);
+            }
+            covers
+        };
         data.iter()
+            .filter(covered)
             .map(|r| {
                 if self
                     .options
@@ -243,7 +251,14 @@ pub fn evaluate(
         entries.push(Entry::new(Box::new(GroundTruthLabels::default())));
     }
     if options.arkit_reference {
-        entries.push(Entry::new(Box::new(ArkitTrack::default())));
+        let arkit = ArkitTrack::default();
+        if !data.iter().any(|r| arkit.covers(&r.recording)) {
+            return Err(Error::invalid(
+                "--arkit: none of the test recordings is an ADVIO sequence, the only ones with \
+                 ARKit's track",
+            ));
+        }
+        entries.push(Entry::new(Box::new(arkit)));
     }
     if options.standing_still {
         entries.push(Entry::new(Box::new(StandingStill::default())));
@@ -291,7 +306,7 @@ pub fn evaluate(
         } else {
             Prompt::None
         };
-        let extra_known = &headline[..extra.len()];
+        let extra_known = &headline[..extra.len().min(headline.len())];
         if sweep_entry == Some(i) && !options.sweep.is_empty() {
             let mut sweep_runs = Vec::new();
             for &t in &options.sweep {

@@ -50,8 +50,8 @@ use pdnav_core::signal::{anti_alias_taps, decimate_vec3, resample_linear, resamp
 use pdnav_core::trajectory::Trajectory;
 use pdnav_data::attitude::{AttitudeConfig, AttitudeFilter, ImuSample, RestConfig};
 use pdnav_data::loaders::phone::{
-    column_set, ACCEL_NORM_RANGE, ACC_COLUMNS, GYRO_COLUMNS, MAX_GAP_S, POS_COLUMNS, QUAT_COLUMNS,
-    TIME_COLUMNS, WORLD_GRAVITY_TOLERANCE,
+    column_set, ACCEL_NORM_RANGE, ACC_COLUMNS, GYRO_COLUMNS, MAG_COLUMNS, MAX_GAP_S, POS_COLUMNS,
+    QUAT_COLUMNS, TIME_COLUMNS, WORLD_GRAVITY_TOLERANCE,
 };
 use pdnav_data::loaders::{parse_field, PLAUSIBLE_RATE_HZ, RATE_TOLERANCE};
 use pdnav_data::windows::WINDOW_LENGTH;
@@ -135,6 +135,10 @@ pub struct PhoneCsv {
     /// w, x, y, z.
     quat: Option<[usize; 4]>,
     pos: Option<[usize; 3]>,
+    /// The header has magnetometer columns and no orientation: `infer` steers its attitude
+    /// filter's heading with them, the streaming filter cannot (the field's hard-iron fit
+    /// takes the whole log).
+    magnetometer_ignored: bool,
 }
 
 /// One data line of a phone log.
@@ -202,6 +206,8 @@ impl PhoneCsv {
         let gyro = required(&GYRO_COLUMNS)?;
         let quat = column_set(&names, &QUAT_COLUMNS).map_err(&error)?;
         let pos = column_set(&names, &POS_COLUMNS).map_err(&error)?;
+        let magnetometer_ignored =
+            quat.is_none() && column_set(&names, &MAG_COLUMNS).map_err(&error)?.is_some();
         Ok(PhoneCsv {
             source: source.to_path_buf(),
             names,
@@ -211,6 +217,7 @@ impl PhoneCsv {
             gyro,
             quat,
             pos,
+            magnetometer_ignored,
         })
     }
 
@@ -1047,6 +1054,7 @@ impl<'a> Tracker<'a> {
                 native_rate_hz: self.native_rate_hz,
                 calibration: Calibration::from_dataset(),
                 repairs: Vec::new(),
+                notes: Vec::new(),
             },
         };
         let request = PredictRequest {
@@ -1141,6 +1149,52 @@ impl<'a> Tracker<'a> {
 }
 
 // ---------------------------------------------------------------------------------------------
+// A recording that arrives whole.
+
+/// A recording already loaded (an app export, which the phone writes whole at the end of the
+/// walk) through the [`Tracker`], sample by sample: its trajectory given to `emit` stretch by
+/// stretch, equal to `infer`'s on the same input with the same batch, seed, steps and prompt
+/// (the same loader made the recording; both start at the origin with its first device
+/// orientation). A recording with ground truth is refused: `infer` starts it at the ground
+/// truth's first pose, and scores it.
+pub fn track_recording(
+    estimator: &dyn MotionEstimator,
+    request: PredictRequest,
+    recording: &Recording,
+    mut emit: impl FnMut(Trajectory) -> Result<()>,
+) -> Result<TrackStats> {
+    if recording.ground_truth.is_some() {
+        return Err(Error::invalid(format!(
+            "{}: a recording with ground truth is for `pdnav infer` (which starts it at the \
+             ground truth's first pose and scores it)",
+            recording.metadata.sequence
+        )));
+    }
+    let mut tracker = Tracker::new(
+        estimator,
+        request,
+        recording.metadata.clone(),
+        recording.provenance.native_rate_hz,
+        Vector3::zeros(),
+    );
+    for k in 0..recording.len() {
+        let sample = Sample {
+            t: recording.t[k],
+            specific_force: recording.specific_force_device[k],
+            angular_rate: recording.angular_rate_device[k],
+            orientation: recording.orientation[k],
+        };
+        if let Some(stretch) = tracker.push(sample)? {
+            emit(stretch)?;
+        }
+    }
+    if let Some(stretch) = tracker.finish()? {
+        emit(stretch)?;
+    }
+    Ok(tracker.stats().clone())
+}
+
+// ---------------------------------------------------------------------------------------------
 // All of it on one log.
 
 /// [`PhoneCsv`], [`PhoneResampler`], [`StreamingAttitude`] (where the log has no quaternions)
@@ -1184,6 +1238,19 @@ impl<'a> PhoneTracker<'a> {
     /// The time (s) of the latest row read.
     pub fn latest_time(&self) -> Option<f64> {
         self.latest
+    }
+
+    /// What the tracker leaves out of the log that `infer` would use, in words.
+    pub fn notes(&self) -> Vec<String> {
+        match &self.csv {
+            Some(csv) if csv.magnetometer_ignored => vec![format!(
+                "{}: the magnetometer columns are not used by the streaming attitude filter (its \
+                 hard-iron fit takes the whole log), so the heading may drift where `pdnav \
+                 infer` holds it",
+                self.source.display()
+            )],
+            _ => Vec::new(),
+        }
     }
 
     pub fn resampler(&self) -> &PhoneResampler {

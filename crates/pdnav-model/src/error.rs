@@ -56,6 +56,22 @@ pub enum Error {
         expected: String,
         found: String,
     },
+    /// Weights that are not all finite (a training that diverged, or damage written over with
+    /// a new digest): they would give no trajectory, only non-finite windows.
+    #[error(
+        "{}: tensor `{tensor}` holds {value} at element {index} ({count} non-finite weight(s) in \
+         the file): these weights give no trajectory (saved from a training that diverged, or \
+         damaged); use an earlier checkpoint of the run, or train again with a lower learning \
+         rate",
+        path.display()
+    )]
+    NonFiniteWeights {
+        path: PathBuf,
+        tensor: String,
+        index: usize,
+        value: f64,
+        count: usize,
+    },
     /// A model configuration file that does not parse (serde's message names the field, line
     /// and column).
     #[error("{}:{line}: invalid model config: {cause}", path.display())]

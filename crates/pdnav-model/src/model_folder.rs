@@ -15,7 +15,9 @@
 //! Damaged weights load without complaint and give wrong trajectories, so every folder carries
 //! their digest: [`write_config`], which each saver calls after writing the weights, writes it,
 //! and [`read_config`], which each loader calls first, checks it (a folder without one, saved
-//! before digests existed, loads with a warning on stderr).
+//! before digests existed, loads with a warning on stderr). [`read_config`] also refuses weights
+//! that are not all finite ([`check_finite_weights`]), naming the tensor, since they would
+//! surface only as a non-finite trajectory.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -97,10 +99,20 @@ pub struct TrainingInfo {
 }
 
 impl TrainingInfo {
-    /// Reads `training.json` from a model folder; `None` if the folder has none.
+    /// Reads `training.json` from a model folder; `None` if the folder has none, with a warning
+    /// on stderr saying what inference then assumes (a folder saved before pdnav wrote the file
+    /// runs, but a model trained in the heading frame would give wrong trajectories).
     pub fn read(dir: &Path) -> Result<Option<TrainingInfo>> {
         let path = dir.join(TRAINING_INFO_FILE);
-        if !path.is_file() {
+        if !path.exists() {
+            eprintln!(
+                "warning: {}: missing (a folder saved before pdnav wrote it?), so the model runs \
+                 as one trained on world-frame windows, its training prompts and orientation \
+                 source unknown; a model trained in the heading frame (as the committed ones \
+                 are) then gives wrong trajectories: copy {TRAINING_INFO_FILE} from the \
+                 checkpoint of the run that trained it",
+                path.display()
+            );
             return Ok(None);
         }
         Ok(Some(read_json(&path)?))
@@ -192,6 +204,7 @@ pub fn write_config<T: Serialize>(dir: &Path, kind: ModelKind, config: &T) -> Re
 pub fn read_config<T: DeserializeOwned>(dir: &Path, kind: ModelKind) -> Result<T> {
     let path = config_path(dir)?;
     verify_weights(dir)?;
+    check_finite_weights(dir)?;
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
     let syntax = |cause: serde_json::Error| Error::ConfigSyntax {
         path: path.clone(),
@@ -260,6 +273,69 @@ pub fn verify_weights(dir: &Path) -> Result<()> {
         });
     }
     Ok(())
+}
+
+/// Checks that every floating-point weight of `dir/model.safetensors` is finite; the error names
+/// the first tensor (in name order) holding a NaN or an infinity, its element and how many there
+/// are in all. A folder without weights, or weights that do not parse, are left to the loader to
+/// report.
+pub fn check_finite_weights(dir: &Path) -> Result<()> {
+    use burn::tensor::{bf16, f16};
+    use safetensors::Dtype;
+
+    let weights = dir.join(MODEL_FILE);
+    if !weights.is_file() {
+        return Ok(());
+    }
+    let bytes = std::fs::read(&weights).map_err(Error::io(&weights))?;
+    let Ok(tensors) = safetensors::SafeTensors::deserialize(&bytes) else {
+        return Ok(());
+    };
+    let mut names = tensors.names();
+    names.sort_unstable();
+    let mut first: Option<(String, usize, f64)> = None;
+    let mut count = 0;
+    for name in names {
+        let Ok(view) = tensors.tensor(name) else {
+            continue;
+        };
+        let data = view.data();
+        let values: Box<dyn Iterator<Item = f64>> = match view.dtype() {
+            Dtype::F32 => Box::new(
+                data.chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]).into()),
+            ),
+            Dtype::F64 => Box::new(
+                data.chunks_exact(8)
+                    .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])),
+            ),
+            Dtype::F16 => Box::new(
+                data.chunks_exact(2)
+                    .map(|b| f16::from_le_bytes([b[0], b[1]]).to_f64()),
+            ),
+            Dtype::BF16 => Box::new(
+                data.chunks_exact(2)
+                    .map(|b| bf16::from_le_bytes([b[0], b[1]]).to_f64()),
+            ),
+            _ => continue,
+        };
+        for (index, value) in values.enumerate() {
+            if !value.is_finite() {
+                count += 1;
+                first.get_or_insert_with(|| (name.to_string(), index, value));
+            }
+        }
+    }
+    match first {
+        None => Ok(()),
+        Some((tensor, index, value)) => Err(Error::NonFiniteWeights {
+            path: weights,
+            tensor,
+            index,
+            value,
+            count,
+        }),
+    }
 }
 
 /// The SHA-256 of the file at `path`, in lower-case hexadecimal.

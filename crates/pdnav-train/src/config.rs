@@ -90,9 +90,16 @@ impl RunConfig {
                 source.root = base.join(&source.root);
             }
         }
-        if let Some(vae) = &mut self.model.vae {
-            if vae.is_relative() {
-                *vae = base.join(&*vae);
+        for path in [
+            self.model.vae.as_mut(),
+            self.train.init.as_mut(),
+            self.vae.init.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if path.is_relative() {
+                *path = base.join(&*path);
             }
         }
     }
@@ -351,6 +358,11 @@ pub struct TrainConfig {
     /// A second stage with reduce-on-plateau after the warm-up + cosine one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stage2: Option<Stage2Config>,
+    /// Start from the weights of this model folder or checkpoint instead of a fresh
+    /// initialisation (fine-tuning, or a run continued with a new schedule): its configuration
+    /// must be the run's; the optimiser starts afresh.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub init: Option<PathBuf>,
 }
 
 impl Default for TrainConfig {
@@ -372,6 +384,7 @@ impl Default for TrainConfig {
             checkpoint_every: 100,
             patience: 0,
             stage2: None,
+            init: None,
         }
     }
 }

@@ -73,9 +73,14 @@ impl MetricsLog {
     }
 
     pub fn write(&mut self, record: &MetricsRecord) -> Result<()> {
-        let line = serde_json::to_string(record)
+        let mut line = serde_json::to_string(record)
             .map_err(|e| Error::invalid(format!("cannot serialise a metrics record: {e}")))?;
-        writeln!(self.file, "{line}").map_err(Error::io(&self.path))
+        line.push('\n');
+        // One write of the whole line, so that a run killed between two writes leaves no line
+        // without its end (a line cut anyway, by a full disk, is dropped by the next `open`).
+        self.file
+            .write_all(line.as_bytes())
+            .map_err(Error::io(&self.path))
     }
 
     /// Every record of a run folder's log.

@@ -151,11 +151,25 @@ pub fn train_pd(config: &RunConfig, run_dir: &Path, options: &TrainOptions) -> R
     start_run(config, run_dir, options.resume)?;
     let data = prepare_data(config, config.train.batch, options.progress)?;
     let model = run_model(config, &data)?;
-    let encoder = pretrained_encoder(config, run_dir, &model)?;
+    let encoder = match &config.train.init {
+        Some(init) => {
+            if config.model.vae.is_some() {
+                return Err(Error::invalid(format!(
+                    "[train] init = {}: the model there brings its own VAE encoder; drop                      [model] vae",
+                    init.display()
+                )));
+            }
+            None
+        }
+        None => pretrained_encoder(config, run_dir, &model)?,
+    };
     if options.progress {
-        match &encoder {
-            Some((path, _)) => eprintln!("VAE encoder: {}", path.display()),
-            None => eprintln!("VAE encoder: none pre-trained (frozen at its initialisation)"),
+        match (&config.train.init, &encoder) {
+            (Some(init), _) => eprintln!("weights (VAE encoder included): {}", init.display()),
+            (None, Some((path, _))) => eprintln!("VAE encoder: {}", path.display()),
+            (None, None) => {
+                eprintln!("VAE encoder: none pre-trained (frozen at its initialisation)")
+            }
         }
     }
     let name = model.name.clone();

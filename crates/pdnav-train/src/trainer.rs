@@ -17,12 +17,13 @@ use burn::module::Module;
 use burn::optim::{AdamWConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
+use pdnav_model::model_folder::resolve_model_dir;
 use pdnav_model::pedestrian_diffusion::{param_ids, restore_param_ids};
 
 use crate::batches::{SampleBatch, TrainingSet};
 use crate::checkpoint::{
-    existing_last, write_best, BestRecord, RunFolder, TrainState, EMA_DIR, OPTIMIZER_FILE,
-    STATE_FILE, STATE_FORMAT,
+    existing_last, read_best, write_best, BestRecord, RunFolder, TrainState, EMA_DIR,
+    OPTIMIZER_FILE, STATE_FILE, STATE_FORMAT,
 };
 use crate::config::TrainConfig;
 use crate::grad_clip::{clip_global_norm, ClipScope};
@@ -159,7 +160,10 @@ pub fn train<T: Task>(
         }
         (false, None) => {
             device.seed(derive_seed(config.seed, Stream::Init, 0));
-            let model = task.init(&device)?;
+            let model = match &config.init {
+                Some(path) => task.load(&resolve_model_dir(path)?, &device)?,
+                None => task.init(&device)?,
+            };
             let state = TrainState {
                 format: STATE_FORMAT,
                 task: task.kind().to_string(),
@@ -196,12 +200,8 @@ pub fn train<T: Task>(
         let value = scalar(&loss.total)?;
         if !value.is_finite() {
             return Err(Error::invalid(format!(
-                "training loss is {value} at step {step} (lr {lr:.3e}); {}",
-                if state.step > 0 && existing_last(&run)?.is_some() {
-                    "the last checkpoint is intact: lower the learning rate and --resume"
-                } else {
-                    "no checkpoint was saved yet: lower the learning rate and start again"
-                }
+                "training loss is {value} at step {step} (lr {lr:.3e}): {}",
+                after_divergence(&run, step, section(task.kind()))?
             )));
         }
         model = apply_gradients(model, loss.total, &mut optim, &mut average, lr, config)?;
@@ -330,6 +330,76 @@ pub fn train<T: Task>(
         stopped_early: state.stopped_early,
         elapsed_s,
         steps_per_s: (state.step - start_step) as f64 / elapsed_s.max(1e-9),
+    })
+}
+
+/// The table of the run configuration that configures the training of `kind`.
+fn section(kind: &str) -> &'static str {
+    if kind == "vae" {
+        "[vae]"
+    } else {
+        "[train]"
+    }
+}
+
+/// What a run whose loss at `step` stopped being finite leaves, and what to do: a `--resume`
+/// would take the same steps again (a resumed run keeps its configuration, the learning rate
+/// included), so the way on is a new run folder with a lower rate, from scratch or from saved
+/// weights whose loss was finite (a checkpoint of an earlier step; the last one, when it was
+/// saved at `step`, holds the very weights whose loss this is). `section` is the
+/// configuration's table of this training (`[train]`, or `[vae]`).
+fn after_divergence(run: &RunFolder, step: usize, section: &str) -> Result<String> {
+    let Some(last) = existing_last(run)? else {
+        return Ok(format!(
+            "no checkpoint was saved yet; lower {section} lr and start again (the run folder {} \
+             holds no checkpoint, so it can be used again)",
+            run.root.display()
+        ));
+    };
+    let saved = TrainState::read(&last.join(STATE_FILE))?.step;
+    let what = format!("the last checkpoint {} (step {saved})", last.display());
+    match pdnav_model::model_folder::check_finite_weights(&last) {
+        Err(pdnav_model::Error::NonFiniteWeights { tensor, count, .. }) => {
+            return Ok(format!(
+                "{what} already holds {count} non-finite weight(s), the first in tensor \
+                 `{tensor}`; lower {section} lr and start again in a new run folder"
+            ))
+        }
+        Err(e) => return Err(e.into()),
+        Ok(()) => {}
+    }
+    // Weights whose own loss was finite: the last checkpoint's if it is older than this step,
+    // else the best one's if that is.
+    let best = run.best();
+    let earlier = if saved < step {
+        Some((last.clone(), saved))
+    } else {
+        read_best(&best)
+            .ok()
+            .filter(|b| b.step < step)
+            .map(|b| (best, b.step))
+    };
+    let resume = "--resume would take the same steps again (a resumed run keeps its \
+                  configuration, the learning rate included)";
+    let intact = if saved < step {
+        "is intact"
+    } else {
+        "holds the weights whose loss this is"
+    };
+    Ok(match earlier {
+        Some((dir, at)) => {
+            // `init` is read relative to the configuration file: an absolute path works from
+            // anywhere.
+            let init = std::path::absolute(&dir).unwrap_or(dir);
+            format!(
+                "{what} {intact}, but {resume}; lower {section} lr and start a new run folder, \
+                 from scratch or from the weights of step {at} with `init = \"{}\"` in {section}",
+                init.display()
+            )
+        }
+        None => format!(
+            "{what} {intact}, and {resume}; lower {section} lr and start again in a new run folder"
+        ),
     })
 }
 

@@ -48,7 +48,11 @@ pub fn replace_dir<E: From<Error>>(
         fs::remove_dir_all(&tmp).map_err(Error::io(&tmp))?;
     }
     fs::create_dir_all(&tmp).map_err(Error::io(&tmp))?;
-    fill(&tmp)?;
+    if let Err(e) = fill(&tmp) {
+        // What a failed fill wrote (a full disk's part of the weights) goes with it.
+        let _ = fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
     recover_dir(dir)?;
     if dir.exists() {
         if old.exists() {
@@ -118,10 +122,14 @@ mod tests {
         assert_eq!(fs::read(dir.join("a")).unwrap(), b"2");
         assert!(!d.path().join("last.old").exists() && !d.path().join("last.partial").exists());
 
-        // A failing fill leaves the old folder untouched.
-        let e = replace_dir(&dir, |_| Err(Error::invalid("boom")));
+        // A failing fill leaves the old folder untouched, and its own part removed.
+        let e = replace_dir(&dir, |t| {
+            write_file(&t.join("a"), b"3")?;
+            Err(Error::invalid("boom"))
+        });
         assert!(e.is_err());
         assert_eq!(fs::read(dir.join("a")).unwrap(), b"2");
+        assert!(!d.path().join("last.partial").exists());
 
         // Crash between the renames: only `last.old` is left.
         fs::rename(&dir, d.path().join("last.old")).unwrap();

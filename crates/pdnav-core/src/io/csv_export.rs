@@ -1,7 +1,8 @@
 //! CSV export of trajectories and of per-sequence metrics, for spreadsheets and plotting.
 //!
 //! Every metrics row carries its protocol, alignment and dimensions, so a number never leaves
-//! the program without the definition that produced it.
+//! the program without the definition that produced it. Both files are written whole or not at
+//! all ([`crate::io::atomic`]): a crash or a full disk leaves any previous file as it was.
 
 use std::path::Path;
 
@@ -14,7 +15,7 @@ use crate::{Error, Result};
 pub fn write_trajectory_csv(path: impl AsRef<Path>, traj: &Trajectory) -> Result<()> {
     let path = path.as_ref();
     traj.validate()?;
-    let mut w = writer(path)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     let mut header = vec!["t", "x", "y", "z"];
     if traj.q.is_some() {
         header.extend(["qx", "qy", "qz", "qw"]);
@@ -29,7 +30,7 @@ pub fn write_trajectory_csv(path: impl AsRef<Path>, traj: &Trajectory) -> Result
         w.write_record(rec.iter().map(f64::to_string))
             .map_err(|e| csv_err(path, e))?;
     }
-    w.flush().map_err(Error::io(path))
+    write_out(path, w)
 }
 
 /// One sequence's metrics and the configuration that produced them.
@@ -75,7 +76,7 @@ pub fn write_metrics_csv(path: impl AsRef<Path>, rows: &[MetricsRow]) -> Result<
         header.push(format!("tlr{suffix}"));
         header.push(format!("mcs{suffix}"));
     }
-    let mut w = writer(path)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(&header).map_err(|e| csv_err(path, e))?;
     for r in rows {
         let m = r.metrics;
@@ -91,7 +92,7 @@ pub fn write_metrics_csv(path: impl AsRef<Path>, rows: &[MetricsRow]) -> Result<
         rec.extend(set_cells(m.orientation.as_ref(), deltas.len()));
         w.write_record(&rec).map_err(|e| csv_err(path, e))?;
     }
-    w.flush().map_err(Error::io(path))
+    write_out(path, w)
 }
 
 fn set_cells(set: Option<&MetricSet>, n_rpe: usize) -> Vec<String> {
@@ -106,8 +107,13 @@ fn set_cells(set: Option<&MetricSet>, n_rpe: usize) -> Vec<String> {
     cells
 }
 
-fn writer(path: &Path) -> Result<csv::Writer<std::fs::File>> {
-    csv::Writer::from_path(path).map_err(|e| csv_err(path, e))
+/// Writes what `w` holds (in memory) to `path` through a temporary file beside it.
+fn write_out(path: &Path, w: csv::Writer<Vec<u8>>) -> Result<()> {
+    let bytes = w.into_inner().map_err(|e| Error::File {
+        path: path.to_path_buf(),
+        msg: e.to_string(),
+    })?;
+    crate::io::atomic::write_file(path, &bytes)
 }
 
 fn csv_err(path: &Path, e: csv::Error) -> Error {

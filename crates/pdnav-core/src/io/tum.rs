@@ -85,23 +85,29 @@ pub fn parse_tum(text: &str, path: &Path) -> Result<Trajectory> {
         };
         let mut v = [0.0; TUM_COLUMNS];
         for (k, field) in fields.iter().enumerate() {
-            let column = format!("column {} ({})", k + 1, COLUMN_NAMES[k]);
+            // Named in errors only: formatting it for every field would cost more than the parse.
+            let column = || format!("column {} ({})", k + 1, COLUMN_NAMES[k]);
             let value: f64 = field.parse().map_err(|_| {
                 err(
                     line,
-                    format!("{column}: '{field}' is not a number{}", invisible(field)),
+                    format!(
+                        "{}: '{field}' is not a number{}",
+                        column(),
+                        invisible(field)
+                    ),
                 )
             })?;
             if !value.is_finite() {
-                return Err(err(line, format!("{column}: '{field}' is not finite")));
+                return Err(err(line, format!("{}: '{field}' is not finite", column())));
             }
             if (1..4).contains(&k) && value.abs() > MAX_COORDINATE_M {
                 return Err(err(
                     line,
                     format!(
-                        "{column}: {value:e} m is beyond ±{MAX_COORDINATE_M:e} m, which no \
+                        "{}: {value:e} m is beyond ±{MAX_COORDINATE_M:e} m, which no \
                          trajectory reaches (a unit mistake or a damaged file?); metrics on it \
-                         would overflow"
+                         would overflow",
+                        column()
                     ),
                 ));
             }

@@ -362,6 +362,7 @@ pub fn load_with(
                 }),
             },
             repairs,
+            notes: Vec::new(),
         },
     )
     .in_file(&files.root)?;

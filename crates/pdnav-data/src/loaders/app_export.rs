@@ -26,11 +26,11 @@ use nalgebra::Vector3;
 use pdnav_core::signal::{decimate_vec3, resample_linear, uniform_grid};
 use zip::ZipArchive;
 
+use super::device_attitude::{filter_attitude, Magnetometer};
 use super::options::LoadOptions;
 use super::rate::AtRecordingRate;
 use super::synced::Stream;
 use super::table::{truncation_hint, Table};
-use crate::attitude::{estimate_attitude, AttitudeConfig};
 use crate::error::InFile;
 use crate::recording::{
     Calibration, Metadata, OrientationSource, Provenance, Recording, Repair, RepairKind,
@@ -414,7 +414,24 @@ pub(crate) struct Series {
 impl Series {
     /// The sensor in `table`: time (s) in column 0, x, y, z in columns 1-3. `slow_hint` says what
     /// to do about a rate below [`MIN_RATE_HZ`]. Repairs are appended to `repairs`.
-    pub fn new(mut table: Table, slow_hint: &str, repairs: &mut Vec<Repair>) -> Result<Series> {
+    pub fn new(table: Table, slow_hint: &str, repairs: &mut Vec<Repair>) -> Result<Series> {
+        let series = Series::at_any_rate(table, repairs)?;
+        if series.stream.measured_hz < MIN_RATE_HZ {
+            return Err(Error::file(
+                &series.stream.file,
+                format!(
+                    "samples at {:.1} Hz; pdnav needs {RECORDING_RATE_HZ} Hz ({MIN_RATE_HZ} at the \
+                     least): {slow_hint}",
+                    series.stream.measured_hz
+                ),
+            ));
+        }
+        Ok(series)
+    }
+
+    /// [`Series::new`] without the rate check: a sensor that only steers the attitude filter
+    /// (the magnetometer) may be slow.
+    pub fn at_any_rate(mut table: Table, repairs: &mut Vec<Repair>) -> Result<Series> {
         let repeated: Vec<bool> = (0..table.rows())
             .map(|i| i > 0 && table.row(i) == table.row(i - 1))
             .collect();
@@ -424,19 +441,18 @@ impl Series {
             table.retain_rows(&keep);
         }
         let stream = Stream::from_table(&table, &table.column(0), MAX_GAP_S)?;
-        if stream.measured_hz < MIN_RATE_HZ {
-            return Err(Error::file(
-                &table.path,
-                format!(
-                    "samples at {:.1} Hz; pdnav needs {RECORDING_RATE_HZ} Hz ({MIN_RATE_HZ} at the \
-                     least): {slow_hint}",
-                    stream.measured_hz
-                ),
-            ));
-        }
         let values = stream.kept.iter().map(|&i| table.vec3(i, 1)).collect();
         repairs.extend(stream.repairs.iter().cloned());
         Ok(Series { stream, values })
+    }
+
+    /// The series as a magnetometer (µT) for the attitude filter.
+    pub fn into_magnetometer(self) -> Magnetometer {
+        Magnetometer {
+            file: self.stream.file,
+            t: self.stream.t,
+            field: self.values,
+        }
     }
 
     /// A note when the sensor is slower than the recording rate (accepted, but interpolated up).
@@ -544,20 +560,27 @@ pub(crate) struct DeviceImu {
     /// The gyroscope's measured rate (Hz).
     pub native_rate_hz: f64,
     pub repairs: Vec<Repair>,
+    /// The export's magnetometer, for the attitude filter's heading.
+    pub magnetometer: Option<Magnetometer>,
 }
 
 impl DeviceImu {
     /// The recording of this IMU turned into the world by pdnav's attitude filter
-    /// (gravity-aligned, heading free). Errors name `export`.
-    pub fn recording(self, metadata: Metadata, export: &Path) -> Result<Recording> {
-        let orientation = estimate_attitude(
-            &AttitudeConfig::default(),
+    /// (gravity-aligned, heading free unless a magnetometer holds it), with `notes` and the
+    /// filter's own in its provenance. Errors name `export`.
+    pub fn recording(
+        self,
+        metadata: Metadata,
+        export: &Path,
+        mut notes: Vec<String>,
+    ) -> Result<Recording> {
+        let orientation = filter_attitude(
+            &self.t,
             &self.specific_force,
             &self.gyro,
-            None,
-            1.0 / RECORDING_RATE_HZ,
-        )
-        .orientation;
+            self.magnetometer.as_ref(),
+            &mut notes,
+        )?;
         Recording::from_device_frame(
             self.t,
             self.specific_force,
@@ -571,6 +594,7 @@ impl DeviceImu {
                 native_rate_hz: self.native_rate_hz,
                 calibration: Calibration::from_dataset(),
                 repairs: self.repairs,
+                notes,
             },
         )
         .in_file(export)

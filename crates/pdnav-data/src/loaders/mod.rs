@@ -12,6 +12,7 @@
 
 pub mod advio;
 pub mod detect;
+pub mod device_attitude;
 pub mod euroc;
 pub mod oxiod;
 pub mod phone;
@@ -45,7 +46,7 @@ use std::path::Path;
 pub use detect::{detect, Format};
 pub use options::LoadOptions;
 pub use rate::{PLAUSIBLE_RATE_HZ, RATE_TOLERANCE};
-pub use table::parse_field;
+pub use table::{parse_field, MAX_ABS_VALUE};
 
 use crate::recording::Recording;
 use crate::Result;

@@ -244,6 +244,7 @@ pub fn load_pair(imu_path: &Path, vi_path: &Path, options: &LoadOptions) -> Resu
                 }),
             },
             repairs,
+            notes: Vec::new(),
         },
     )
     .in_file(imu_path)

@@ -8,11 +8,12 @@
 //! | gyroscope (required) | `gyro_x,y,z` (`gyr_*`) | rad/s, device frame |
 //! | orientation (optional) | `qw,qx,qy,qz` (`quat_*`, `ori_*`) | unit quaternion, device -> gravity-aligned world (z up); each component is named, so no order is assumed |
 //! | ground-truth position (optional) | `pos_x,y,z` (`gt_pos_*`) | m, in that same z-up world |
+//! | magnetometer (optional) | `mag_x,y,z` (`magn_*`) | µT, device frame (used only without an orientation) |
 //!
 //! Without an orientation the world frame comes from pdnav's attitude filter
 //! ([`crate::attitude`]): the gyro integrated (its bias learned at rest) with the accelerometer's
 //! tilt correction, gravity-aligned with a free heading (0 at the start, drifting with the
-//! remaining gyro error); positions given without an orientation are then in a frame
+//! remaining gyro error unless a magnetometer holds it: [`super::device_attitude`]); positions given without an orientation are then in a frame
 //! whose heading is unrelated to it, so evaluation needs an alignment that solves the heading.
 //! Without positions the recording has no ground truth and no labels. Any rate is accepted (a
 //! rate that is not a multiple of 100 Hz is interpolated onto the next one above before the
@@ -29,13 +30,14 @@ use std::path::Path;
 use nalgebra::{UnitQuaternion, Vector3};
 use pdnav_core::geometry::{rotate_series, QuatOrder};
 
+use super::device_attitude::{filter_attitude, Magnetometer};
 use super::named_table::{read_named_table, Header};
 use super::options::LoadOptions;
 use super::rate::{implausible_rate, unit_name, PLAUSIBLE_RATE_HZ};
 use super::synced::Stream;
-use crate::attitude::{estimate_attitude, AttitudeConfig, STANDARD_GRAVITY_M_S2};
+use crate::attitude::STANDARD_GRAVITY_M_S2;
 use crate::error::InFile;
-use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording, RECORDING_RATE_HZ};
+use crate::recording::{GroundTruth, Metadata, OrientationSource, Recording};
 use crate::{Error, Result};
 
 /// Time columns and their unit in seconds.
@@ -64,6 +66,9 @@ pub const POS_COLUMNS: [[&str; 3]; 2] = [
     ["pos_x", "pos_y", "pos_z"],
     ["gt_pos_x", "gt_pos_y", "gt_pos_z"],
 ];
+/// Magnetometer components (µT).
+pub const MAG_COLUMNS: [[&str; 3]; 2] =
+    [["mag_x", "mag_y", "mag_z"], ["magn_x", "magn_y", "magn_z"]];
 /// Longest run of missing rows (or gap in the timestamps) bridged by interpolation (s).
 pub const MAX_GAP_S: f64 = 0.2;
 /// Plausible mean |accelerometer| (m/s²): outside it the unit is not m/s².
@@ -78,7 +83,9 @@ struct Layout {
     time_column: String,
     time_scale: f64,
     quat: bool,
-    pos: bool,
+    /// Where the selected position and magnetometer columns start.
+    pos_at: Option<usize>,
+    mag_at: Option<usize>,
 }
 
 const T: usize = 0;
@@ -98,7 +105,8 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         time_column: String::new(),
         time_scale: 1.0,
         quat: false,
-        pos: false,
+        pos_at: None,
+        mag_at: None,
     };
     let table = read_named_table(path, |h| select(h, &mut layout))?;
     let t: Vec<f64> = table
@@ -115,6 +123,13 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     check_accel_unit(path, &accel)?;
     let imu = stream.device_imu(&accel, &vectors(GYRO))?;
 
+    let mut notes = Vec::new();
+    if layout.quat && layout.mag_at.is_some() {
+        notes.push(
+            "the magnetometer columns are not used: the log's own orientation is the device's"
+                .to_string(),
+        );
+    }
     let orientation = if layout.quat {
         let q = stream
             .kept
@@ -125,17 +140,20 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
         check_world_gravity(path, &q100, &imu.specific_force)?;
         q100
     } else {
-        estimate_attitude(
-            &AttitudeConfig::default(),
+        let magnetometer = layout.mag_at.map(|at| Magnetometer {
+            file: path.to_path_buf(),
+            t: stream.t.clone(),
+            field: vectors(at),
+        });
+        filter_attitude(
+            &imu.t,
             &imu.specific_force,
             &imu.gyro,
-            None,
-            1.0 / RECORDING_RATE_HZ,
-        )
-        .orientation
+            magnetometer.as_ref(),
+            &mut notes,
+        )?
     };
-    let ground_truth = if layout.pos {
-        let pos_at = if layout.quat { QUAT + 4 } else { QUAT };
+    let ground_truth = if let Some(pos_at) = layout.pos_at {
         let position = stream.positions_at(&vectors(pos_at), &imu.t)?;
         Some(GroundTruth::from_poses(&imu.t, position, orientation.clone()).in_file(path)?)
     } else {
@@ -149,18 +167,20 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
             .unwrap_or_default(),
         ..Metadata::default()
     };
-    stream.recording(
+    let mut recording = stream.recording(
         imu,
         orientation,
         OrientationSource::Device,
         ground_truth,
         metadata,
         vec![path.to_path_buf()],
-    )
+    )?;
+    recording.provenance.notes = notes;
+    Ok(recording)
 }
 
 /// Picks the columns in the order time, accelerometer, gyro, [quaternion w, x, y, z],
-/// [position], recording in `layout` what was found.
+/// [position], [magnetometer], recording in `layout` what was found.
 fn select(h: &Header, layout: &mut Layout) -> Result<Vec<usize>> {
     let time_names: Vec<&str> = TIME_COLUMNS.iter().map(|(n, _)| *n).collect();
     let time = h.find_one(&time_names)?.ok_or_else(|| {
@@ -190,8 +210,12 @@ fn select(h: &Header, layout: &mut Layout) -> Result<Vec<usize>> {
         picked.extend(q);
     }
     if let Some(p) = vector_columns(h, &POS_COLUMNS)? {
-        layout.pos = true;
+        layout.pos_at = Some(picked.len());
         picked.extend(p);
+    }
+    if let Some(m) = vector_columns(h, &MAG_COLUMNS)? {
+        layout.mag_at = Some(picked.len());
+        picked.extend(m);
     }
     Ok(picked)
 }

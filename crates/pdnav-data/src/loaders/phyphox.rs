@@ -159,14 +159,10 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<(Recording, Detai
     let orientation = csvs
         .iter()
         .any(|c| c.path.file_stem().is_some_and(|s| s == "Orientation"));
-    let mut notes = vec![format!(
-        "{}: the device orientation is pdnav's attitude filter (gravity-aligned, heading free)",
-        if orientation {
-            "Orientation.csv (phyphox's attitude) not used"
-        } else {
-            "no orientation recorded"
-        }
-    )];
+    let mut notes = Vec::new();
+    if orientation {
+        notes.push("Orientation.csv (phyphox's attitude) not used".to_string());
+    }
     notes.extend([&acc, &gyr].into_iter().filter_map(Series::slow_note));
     let device = device_meta.as_ref().and_then(|m| {
         let brand = m.get("deviceBrand");
@@ -176,14 +172,6 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<(Recording, Detai
             _ => model.clone(),
         })
     });
-    let details = Details {
-        accelerometer: accelerometer.0.path.clone(),
-        gyroscope: gyroscope.0.path.clone(),
-        separator: accelerometer.0.separator,
-        app_version: device_meta.as_ref().and_then(|m| m.get("version").cloned()),
-        rates: [acc.stream.measured_hz, gyr.stream.measured_hz],
-        notes,
-    };
     let metadata = Metadata {
         dataset: "phyphox".into(),
         sequence: sequence_name(path),
@@ -201,8 +189,17 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<(Recording, Detai
         files,
         native_rate_hz: gyr.stream.measured_hz,
         repairs,
+        magnetometer: None,
     }
-    .recording(metadata, path)?;
+    .recording(metadata, path, notes)?;
+    let details = Details {
+        accelerometer: accelerometer.0.path.clone(),
+        gyroscope: gyroscope.0.path.clone(),
+        separator: accelerometer.0.separator,
+        app_version: device_meta.as_ref().and_then(|m| m.get("version").cloned()),
+        rates: [acc.stream.measured_hz, gyr.stream.measured_hz],
+        notes: recording.provenance.notes.clone(),
+    };
     Ok((recording, details))
 }
 

@@ -150,7 +150,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
     let complete: Vec<bool> = (0..n)
         .map(|i| all.iter().all(|d| d.row(i).iter().all(|v| v.is_finite())))
         .collect();
-    if info.start_frame + 2 > n {
+    if info.start_frame.saturating_add(2) > n {
         return Err(Error::file(
             &info_path,
             format!(

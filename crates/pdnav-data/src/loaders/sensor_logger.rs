@@ -20,7 +20,9 @@
 //! * `Orientation.csv` is not used: its quaternion's direction is not documented and changed on
 //!   iOS with the Standardise setting in version 1.51, and Android's default orientation follows
 //!   the magnetometer, which indoor steel turns. The `device` orientation is pdnav's attitude
-//!   filter (gravity-aligned, heading free), as for ADVIO and TUM-VI.
+//!   filter (gravity-aligned, heading free), as for ADVIO and TUM-VI, its heading held by
+//!   `Magnetometer.csv` (µT; else `MagnetometerUncalibrated.csv`) where the export has one and
+//!   its field passes the filter's gates ([`super::device_attitude`]).
 //!
 //! A row repeating its predecessor exactly (the docs warn of such duplicates) is dropped and
 //! reported; everything else wrong is an error naming the file and line. [`Details`] says what
@@ -45,6 +47,10 @@ pub const ACCELEROMETER_UNCALIBRATED: &str = "AccelerometerUncalibrated.csv";
 pub const GYROSCOPE: &str = "Gyroscope.csv";
 pub const GYROSCOPE_UNCALIBRATED: &str = "GyroscopeUncalibrated.csv";
 pub const ORIENTATION: &str = "Orientation.csv";
+/// The magnetometer (µT, calibrated), else the raw one (µT, the device's own field left in: the
+/// attitude filter fits it out where the phone turned enough).
+pub const MAGNETOMETER: &str = "Magnetometer.csv";
+pub const MAGNETOMETER_UNCALIBRATED: &str = "MagnetometerUncalibrated.csv";
 pub const METADATA: &str = "Metadata.csv";
 /// The files an export is recognised by (any one, with Sensor Logger's header).
 pub const IMU_FILES: [&str; 6] = [
@@ -199,14 +205,21 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<(Recording, Detai
         &specific_force,
         "the export's accelerometer files do not sum to the acceleration with gravity",
     )?;
-    notes.push(format!(
-        "{}: the device orientation is pdnav's attitude filter (gravity-aligned, heading free)",
-        if export.contains(ORIENTATION) {
-            format!("{ORIENTATION} not used")
-        } else {
-            format!("no {ORIENTATION}")
+    if export.contains(ORIENTATION) {
+        notes.push(format!("{ORIENTATION} not used (see docs/DATA.md)"));
+    }
+    let magnetometer = match [MAGNETOMETER, MAGNETOMETER_UNCALIBRATED]
+        .into_iter()
+        .find(|name| export.contains(name))
+    {
+        Some(name) => Some(read_sensor_at_any_rate(&mut export, name, &mut repairs)?),
+        None => {
+            notes.push(format!(
+                "no {MAGNETOMETER}: enable the Magnetometer in Sensor Logger to hold the heading"
+            ));
+            None
         }
-    ));
+    };
     let rates = parts
         .iter()
         .chain([&gyroscope])
@@ -229,8 +242,10 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<(Recording, Detai
         files,
         native_rate_hz,
         repairs,
+        magnetometer: magnetometer.map(Series::into_magnetometer),
     }
-    .recording(metadata, path)?;
+    .recording(metadata, path, notes)?;
+    let notes = recording.provenance.notes.clone();
     let details = Details {
         platform: meta.platform,
         app_version: meta.app_version,
@@ -289,13 +304,27 @@ fn read_sensor(
     name: &str,
     repairs: &mut Vec<crate::recording::Repair>,
 ) -> Result<Series> {
+    Series::new(sensor_table(export, name)?, SLOW, repairs)
+}
+
+/// [`read_sensor`] without the rate check (the magnetometer only steers the heading).
+fn read_sensor_at_any_rate(
+    export: &mut Export,
+    name: &str,
+    repairs: &mut Vec<crate::recording::Repair>,
+) -> Result<Series> {
+    Series::at_any_rate(sensor_table(export, name)?, repairs)
+}
+
+/// The `seconds_elapsed, x, y, z` columns of one sensor file.
+fn sensor_table(export: &mut Export, name: &str) -> Result<super::table::Table> {
     let csv = Csv::new(export.path_of(name), export.read(name)?)?;
     let hint = "; Sensor Logger's sensor files start time,seconds_elapsed,z,y,x";
     let mut picked = vec![csv.require(TIME, hint)?];
     for axis in AXES {
         picked.push(csv.require(axis, hint)?);
     }
-    Series::new(csv.table(&picked)?, SLOW, repairs)
+    csv.table(&picked)
 }
 
 /// Whether acceleration and gravity carry iOS's sign (and are negated), from `Metadata.csv`.

@@ -210,6 +210,7 @@ impl Stream {
                 native_rate_hz: self.measured_hz,
                 calibration: Calibration::from_dataset(),
                 repairs: self.repairs,
+                notes: Vec::new(),
             },
         )
         .in_file(&self.file)

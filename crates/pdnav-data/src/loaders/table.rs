@@ -168,13 +168,23 @@ pub(super) fn truncation_hint(found: usize, columns: usize) -> &'static str {
     }
 }
 
-/// A finite number, or NaN for a missing value (empty field or `nan`); the message of anything
-/// else points out characters beyond plain ASCII.
+/// Largest magnitude of a value read from a recording's table. No sensor, clock (nanoseconds
+/// since 1970 are about 1.7e18) or position comes near it, while far beyond it squares and
+/// products overflow f64 (from about 1e154): such a value would surface later as an infinite
+/// derived series (a world-frame force, a velocity) instead of at its line and column.
+pub const MAX_ABS_VALUE: f64 = 1e20;
+
+/// A finite number of magnitude at most [`MAX_ABS_VALUE`], or NaN for a missing value (empty
+/// field or `nan`); the message of anything else points out characters beyond plain ASCII.
 pub fn parse_field(field: &str) -> std::result::Result<f64, String> {
     if field.is_empty() || field.eq_ignore_ascii_case("nan") {
         return Ok(f64::NAN);
     }
     match field.parse::<f64>() {
+        Ok(v) if v.abs() > MAX_ABS_VALUE && v.is_finite() => Err(format!(
+            "value {v:e} is beyond ±{MAX_ABS_VALUE:e}, which no sensor, clock or position \
+             reaches (a damaged line, or a column in another unit?); fix or remove the line"
+        )),
         Ok(v) if v.is_finite() => Ok(v),
         Ok(v) => Err(format!("value {v} is not finite")),
         Err(_) => Err(format!("{field:?} is not a number{}", hidden(field))),

@@ -144,6 +144,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Recording> {
             native_rate_hz: imu.rate_hz,
             calibration: Calibration::from_dataset(),
             repairs,
+            notes: Vec::new(),
         },
     )
     .in_file(&imu_path)

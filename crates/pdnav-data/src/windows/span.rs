@@ -217,6 +217,7 @@ mod tests {
                 native_rate_hz: 100.0,
                 calibration: crate::recording::Calibration::from_dataset(),
                 repairs: Vec::new(),
+                notes: Vec::new(),
             },
         )
         .unwrap()

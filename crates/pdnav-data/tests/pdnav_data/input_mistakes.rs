@@ -123,8 +123,10 @@ fn set_fields(lines: &mut [String], line: usize, columns: std::ops::Range<usize>
 #[test]
 fn euroc_quaternions_far_from_unit_are_errors_naming_the_line() {
     let gt = "mav0/state_groundtruth_estimate0/data.csv";
+    // (A component beyond ±1e20 is refused before, as a value no file holds: see
+    // `huge_values_are_refused_at_their_file_line_and_column`.)
     for (values, norm) in [
-        (["1e200", "0", "0", "0"], "norm 1.000000e200"),
+        (["1e10", "0", "0", "0"], "norm 1.000000e10"),
         (["2", "0", "0", "0"], "norm 2.000000e0"),
     ] {
         let (_d, seq) = euroc_copy(gt, |l| set_fields(l, 20, 4..8, &values));
@@ -163,13 +165,13 @@ fn load_oxiod(imu: &Path) -> pdnav_data::Result<Recording> {
 #[test]
 fn oxiod_quaternions_far_from_unit_are_errors_and_rounded_ones_are_read() {
     let (_d, imu) = oxiod_copy("vi1.csv", |l| {
-        set_fields(l, 29, 5..9, &["1e200", "0", "0", "0"])
+        set_fields(l, 29, 5..9, &["1e10", "0", "0", "0"])
     });
     let e = error(load_oxiod(&imu));
     assert!(
         e.contains("vi1.csv:30:")
             && e.contains("rotation x,y,z,w")
-            && e.contains("norm 1.000000e200")
+            && e.contains("norm 1.000000e10")
             && e.contains("unscaled"),
         "{e}"
     );
@@ -184,6 +186,56 @@ fn oxiod_quaternions_far_from_unit_are_errors_and_rounded_ones_are_read() {
         }
     });
     load_oxiod(&imu).unwrap();
+}
+
+/// A value no sensor, clock or position gives (1e308, or anything beyond ±1e20) is refused at its
+/// file, line and column: it used to overflow later and be reported as an internal series
+/// ("ground_truth.velocity[31] is not finite", "the accelerometer averages inf"), under the IMU
+/// file for a ground-truth value, or, in a gyroscope or RIDI column, to load as it was.
+#[test]
+fn huge_values_are_refused_at_their_file_line_and_column() {
+    let phone = fixtures().join("phone").join("walk_150hz.csv");
+    for name in ["acc_x", "gyro_z", "pos_y"] {
+        let c = column(&phone, name);
+        let (_d, path) = phone_copy(|i, f| {
+            if i == 49 {
+                f[c] = "1e308".into();
+            }
+        });
+        let e = error(load_phone(&path));
+        assert!(
+            e.contains("my_walk.csv:50:")
+                && e.contains(&format!("column \"{name}\""))
+                && e.contains("1e308 is beyond ±1e20"),
+            "{name}: {e}"
+        );
+    }
+    // A ground-truth position of EuRoC: named in the ground-truth file, not the IMU file.
+    let gt = "mav0/state_groundtruth_estimate0/data.csv";
+    let (_d, seq) = euroc_copy(gt, |l| set_fields(l, 20, 1..2, &["-1e300"]));
+    let e = error(euroc::load(&seq, &LoadOptions::default()));
+    assert!(
+        e.contains("state_groundtruth_estimate0/data.csv:21:")
+            && e.contains("column 2")
+            && e.contains("-1e300 is beyond"),
+        "{e}"
+    );
+    // A RIDI accelerometer value.
+    let dir = tempfile::tempdir().unwrap();
+    crate::synthetic_walk::copy_dir(&fixtures().join("ridi"), dir.path());
+    let seq = dir.path().join("data_publish_v2/dan_bag1");
+    let csv = seq.join("processed/data.csv");
+    let acc = column(&csv, "acce_x");
+    edit_csv(&csv, |i, f| {
+        if i == 49 {
+            f[acc] = "1e308".into();
+        }
+    });
+    let e = error(load(&seq, Some(Format::Ridi), &LoadOptions::default()));
+    assert!(
+        e.contains("data.csv:50:") && e.contains("\"acce_x\"") && e.contains("1e308 is beyond"),
+        "{e}"
+    );
 }
 
 #[test]

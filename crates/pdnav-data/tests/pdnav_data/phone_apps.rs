@@ -644,3 +644,55 @@ fn formats_are_named_and_exports_told_apart() {
     std::fs::write(dir.path().join("Gyroscope.csv"), "a,b\n1,2\n").unwrap();
     assert!(detect(dir.path()).is_err());
 }
+
+/// `Magnetometer.csv` in Sensor Logger's layout: the Earth's field (50 µT, 30° dip) as the
+/// walk's phone sees it, at `rate` Hz over the fixture's 4 s.
+fn write_magnetometer(dir: &Path, rate: f64) {
+    let dip = 30f64.to_radians();
+    let world = Vector3::new(50.0 * dip.cos(), 0.0, -50.0 * dip.sin());
+    let mut text = String::from("time,seconds_elapsed,z,y,x\n");
+    for k in 0..(4.0 * rate) as usize {
+        let s = k as f64 / rate;
+        let m = state(s).q.inverse_transform_vector(&world);
+        let ns = 1_700_000_000_000_000_000u64 + (s * 1e9) as u64;
+        text.push_str(&format!("{ns},{s},{},{},{}\n", m.z, m.y, m.x));
+    }
+    std::fs::write(dir.join(sensor_logger::MAGNETOMETER), text).unwrap();
+}
+
+#[test]
+fn sensor_logger_magnetometer_steers_the_heading_and_is_said_so() {
+    let (rec_plain, d_plain) = sensor_logger::load_with(&android(), &defaults()).unwrap();
+    assert!(
+        d_plain
+            .notes
+            .iter()
+            .any(|n| n.contains("no Magnetometer.csv") && n.contains("enable the Magnetometer")),
+        "{:?}",
+        d_plain.notes
+    );
+    assert_eq!(rec_plain.provenance.notes, d_plain.notes);
+    let dir = tempfile::tempdir().unwrap();
+    copy_dir(&android(), dir.path());
+    // 50 Hz: too slow for the network's input, enough for the heading.
+    write_magnetometer(dir.path(), 50.0);
+    let (rec, d) = sensor_logger::load_with(dir.path(), &defaults()).unwrap();
+    assert!(
+        d.notes
+            .iter()
+            .any(|n| n.contains("corrected by the magnetometer") && n.contains("Magnetometer.csv")),
+        "{:?}",
+        d.notes
+    );
+    // The same IMU and the same gravity-aligned world: only the heading may differ.
+    assert_eq!(rec.specific_force_device, rec_plain.specific_force_device);
+    check_walk(&rec, rec_plain.t[0], rec_plain.len());
+    // A broken magnetometer file is an error naming it and its line, as any sensor file.
+    edit_csv(&dir.path().join(sensor_logger::MAGNETOMETER), |i, f| {
+        if i == 7 {
+            f[2] = "north".into();
+        }
+    });
+    let e = error(dir.path());
+    assert!(e.contains("Magnetometer.csv") && e.contains("8"), "{e}");
+}

@@ -190,3 +190,93 @@ fn export_mistakes_are_errors_naming_the_file() {
     };
     assert!(load(&csv(), Some(Format::Phone), &options).is_err());
 }
+
+/// A minute of a phone lying flat and turning about the vertical at 0.2 rad/s, its gyro reading
+/// 0.01 rad/s too much about z, written at 100 Hz with the Earth's field (50 µT, 30° dip) in
+/// `mag_x..z` when `field`; returns the log and the true yaw at each row.
+fn turning_log(dir: &Path, field: bool) -> (PathBuf, Vec<f64>) {
+    let (rate, bias, n) = (0.2, 0.01, 6000);
+    let dip = 30f64.to_radians();
+    let world = Vector3::new(50.0 * dip.cos(), 0.0, -50.0 * dip.sin());
+    let mut text = String::from("time_s,acc_x,acc_y,acc_z,gyro_x,gyro_y,gyro_z");
+    if field {
+        text.push_str(",mag_x,mag_y,mag_z");
+    }
+    text.push('\n');
+    let mut yaw = Vec::with_capacity(n);
+    for k in 0..n {
+        let t = k as f64 * 0.01;
+        yaw.push(rate * t);
+        text.push_str(&format!("{t:.2},0,0,{G},0,0,{}", rate + bias));
+        if field {
+            let q = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rate * t);
+            let m = q.inverse() * world;
+            text.push_str(&format!(",{},{},{}", m.x, m.y, m.z));
+        }
+        text.push('\n');
+    }
+    let path = dir.join(if field {
+        "with_field.csv"
+    } else {
+        "gyro_only.csv"
+    });
+    std::fs::write(&path, text).unwrap();
+    (path, yaw)
+}
+
+#[test]
+fn magnetometer_columns_hold_the_heading_a_gyro_bias_turns() {
+    let dir = tempfile::tempdir().unwrap();
+    let final_error = |rec: &Recording, yaw: &[f64]| {
+        let k = rec.len() - 1;
+        let truth = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw[k]);
+        (truth.inverse() * rec.orientation[k])
+            .euler_angles()
+            .2
+            .abs()
+            .to_degrees()
+    };
+    let (plain, yaw) = turning_log(dir.path(), false);
+    let rec = load_phone(&plain).unwrap();
+    // 0.01 rad/s for a minute: about 34° from the gyro alone.
+    assert!(
+        final_error(&rec, &yaw) > 25.0,
+        "{}",
+        final_error(&rec, &yaw)
+    );
+    assert!(
+        rec.provenance.notes[0].contains("heading from the gyro alone"),
+        "{:?}",
+        rec.provenance.notes
+    );
+    let (with_field, yaw) = turning_log(dir.path(), true);
+    let rec = load_phone(&with_field).unwrap();
+    // Held at about bias / heading gain (0.01 / 0.1 rad = 5.7°) while the integral term learns
+    // the bias (a time constant of minutes), instead of growing with time.
+    assert!(final_error(&rec, &yaw) < 8.0, "{}", final_error(&rec, &yaw));
+    assert!(
+        rec.provenance.notes[0].contains("corrected by the magnetometer")
+            && rec.provenance.notes[0].contains("with_field.csv"),
+        "{:?}",
+        rec.provenance.notes
+    );
+    assert_eq!(rec.summary().notes, rec.provenance.notes);
+    // With the log's own orientation the field is not used, and that is said.
+    let (_d, with_both) = edited(|i, f| {
+        f.extend(if i == 0 {
+            ["mag_x", "mag_y", "mag_z"].map(String::from)
+        } else {
+            ["20", "0", "-40"].map(String::from)
+        })
+    });
+    let rec = load_phone(&with_both).unwrap();
+    assert!(
+        rec.provenance.notes[0].contains("magnetometer columns are not used"),
+        "{:?}",
+        rec.provenance.notes
+    );
+    // An incomplete set is an error naming the file.
+    let (_d, broken) = edited(|i, f| f.push(if i == 0 { "mag_x".into() } else { "1".into() }));
+    let e = load_phone(&broken).unwrap_err().to_string();
+    assert!(e.contains("my_walk.csv") && e.contains("mag_y"), "{e}");
+}

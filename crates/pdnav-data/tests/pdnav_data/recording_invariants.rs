@@ -23,6 +23,7 @@ fn provenance() -> Provenance {
         native_rate_hz: RECORDING_RATE_HZ,
         calibration: Calibration::from_dataset(),
         repairs: Vec::new(),
+        notes: Vec::new(),
     }
 }
 

@@ -77,6 +77,7 @@ fn recording(samples: usize, with_truth: bool) -> Recording {
             native_rate_hz: RECORDING_RATE_HZ,
             calibration: Calibration::from_dataset(),
             repairs: vec![],
+            notes: Vec::new(),
         },
     )
     .unwrap()

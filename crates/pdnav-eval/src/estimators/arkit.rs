@@ -40,19 +40,18 @@ impl MotionEstimator for ArkitTrack {
         &self.info
     }
 
+    fn covers(&self, recording: &Recording) -> bool {
+        advio_folder(recording).is_some()
+    }
+
     /// Fails on a recording that is not an ADVIO sequence with an `arkit.csv`.
     fn predict(&self, recording: &Recording, _: &PredictRequest) -> Result<Prediction> {
-        let folder = recording
-            .provenance
-            .files
-            .iter()
-            .find_map(|f| f.ancestors().find_map(advio_root))
-            .ok_or_else(|| {
-                Error::invalid(format!(
-                    "{}: ARKit's track exists only for ADVIO sequences",
-                    recording.metadata.sequence
-                ))
-            })?;
+        let folder = advio_folder(recording).ok_or_else(|| {
+            Error::invalid(format!(
+                "{}: ARKit's track exists only for ADVIO sequences",
+                recording.metadata.sequence
+            ))
+        })?;
         let track = arkit_trajectory(&folder)?;
         let (first, last) = (track.t[0], track.t[track.len() - 1]);
         let t: Vec<f64> = recording.t.iter().map(|&t| t.clamp(first, last)).collect();
@@ -63,6 +62,15 @@ impl MotionEstimator for ArkitTrack {
             angular_velocity: None,
         })))
     }
+}
+
+/// The ADVIO sequence folder a recording was read from.
+fn advio_folder(recording: &Recording) -> Option<std::path::PathBuf> {
+    recording
+        .provenance
+        .files
+        .iter()
+        .find_map(|f| f.ancestors().find_map(advio_root))
 }
 
 /// Velocities of positions sampled at the recording rate: central differences, one-sided at the

@@ -1,12 +1,13 @@
 //! ARKit's track on a real ADVIO sequence: after the 4-DoF alignment it follows the ground truth
 //! to a few metres over a couple of hundred metres, far below standing still; it refuses other
-//! data sets.
+//! data sets, and an evaluation scores it on the ADVIO sequences only.
 
 use pdnav_core::geometry::align::Alignment;
 use pdnav_core::io::shared_data::shared_data_or_skip;
 use pdnav_core::metrics::ProtocolName;
 use pdnav_data::sources::SourcedRecording;
 use pdnav_eval::estimators::{ArkitTrack, StandingStill};
+use pdnav_eval::evaluation::{evaluate, Entry, EvalOptions};
 use pdnav_eval::inference::{infer, load_recording, InferOptions};
 use pdnav_eval::scoring::Scorer;
 
@@ -49,4 +50,38 @@ fn arkit_follows_the_ground_truth_after_the_4dof_alignment() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("only for ADVIO"), "{e}");
+
+    // In an evaluation of several data sets ARKit's run holds the ADVIO sequences only; with
+    // none, `--arkit` is refused.
+    let room = SourcedRecording {
+        source: 1,
+        dataset: "TUM-VI".into(),
+        path: tum,
+        recording: other,
+    };
+    let options = EvalOptions {
+        arkit_reference: true,
+        labels_reference: false,
+        sweep: Vec::new(),
+        prompt_ablation: false,
+        computation: false,
+        embedding: false,
+        progress: false,
+        ..EvalOptions::default()
+    };
+    let entries = || vec![Entry::new(Box::new(StandingStill::default()))];
+    let report = evaluate(entries(), &[sourced, room.clone()], &options).unwrap();
+    let count = |label: &str| {
+        report
+            .runs
+            .iter()
+            .find(|r| r.label.starts_with(label))
+            .map(|r| r.sequences.len())
+    };
+    assert_eq!(count("ARKit"), Some(1));
+    assert_eq!(count("Standing still"), Some(2));
+    let e = evaluate(entries(), &[room], &options)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--arkit") && e.contains("ADVIO"), "{e}");
 }

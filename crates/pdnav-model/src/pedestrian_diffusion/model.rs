@@ -2,7 +2,7 @@
 //! conditional 3D UNet and the dual-domain loss, wired as in the paper (docs/MODEL.md, authors' code §5).
 
 use std::collections::HashMap;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use burn::prelude::*;
 use pdnav_core::signal::WINDOW_SAMPLES;
@@ -22,6 +22,15 @@ use crate::text::{conditioning_context, ClipTokenizer, TextEncoder, UnknownCondi
 use crate::unet::Unet3d;
 use crate::vae::{LatentMode, VaeEncoder};
 use crate::{Error, Result};
+
+/// The CLIP tokenizer every model shares: building its merge table costs more than building a
+/// small model, which loading many model folders (or fuzzing one) would pay each time.
+fn shared_tokenizer() -> Arc<ClipTokenizer> {
+    static TOKENIZER: OnceLock<Arc<ClipTokenizer>> = OnceLock::new();
+    TOKENIZER
+        .get_or_init(|| Arc::new(ClipTokenizer::new()))
+        .clone()
+}
 
 /// The settings a forward pass needs besides the weights.
 #[derive(Clone, Debug)]
@@ -78,7 +87,7 @@ impl PedestrianDiffusion {
                 unknown: cfg.unknown,
                 solver: DpmSolverPlusPlus::new(NoiseSchedule::paper(), cfg.solver),
             },
-            tokenizer: Arc::new(ClipTokenizer::new()),
+            tokenizer: shared_tokenizer(),
         })
     }
 

@@ -84,3 +84,48 @@ fn the_committed_model_folders_match_their_digests() {
         verify_weights(&dir).unwrap();
     }
 }
+
+/// Sets element 0 of the first tensor (in name order) of a safetensors file to NaN, keeping the
+/// file well-formed; returns the tensor's name.
+fn poison_first_tensor(weights: &Path) -> String {
+    let mut bytes = fs::read(weights).unwrap();
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let header: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_slice(&bytes[8..8 + n]).unwrap();
+    let (name, info) = header
+        .iter()
+        .filter(|(k, v)| *k != "__metadata__" && v["dtype"] == "F32")
+        .min_by_key(|(k, _)| k.as_str())
+        .unwrap();
+    let at = 8 + n + info["data_offsets"][0].as_u64().unwrap() as usize;
+    bytes[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    fs::write(weights, &bytes).unwrap();
+    name.clone()
+}
+
+#[test]
+fn nan_weights_with_a_matching_digest_are_refused_naming_the_tensor() {
+    let dir = tempfile::tempdir().unwrap();
+    saved_tiny(dir.path());
+    let weights = dir.path().join(MODEL_FILE);
+    let tensor = poison_first_tensor(&weights);
+    // The digest written again for the changed weights: the digest check passes.
+    pdnav_model::model_folder::write_config(
+        dir.path(),
+        pdnav_model::model_folder::ModelKind::Pd,
+        &PdConfig::tiny(),
+    )
+    .unwrap();
+    verify_weights(dir.path()).unwrap();
+    let e = load_pd(dir.path(), &Device::flex())
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&weights.display().to_string())
+            && e.contains(&format!("tensor `{tensor}` holds NaN at element 0"))
+            && e.contains("1 non-finite weight")
+            && e.contains("earlier checkpoint"),
+        "{e}"
+    );
+}

@@ -101,3 +101,82 @@ fn corrupt_and_incompatible_checkpoints_are_refused() {
         .to_string();
     assert!(e.contains("state.json"), "{e}");
 }
+
+/// A loss that stops being finite ends the run saying what it leaves and a way on that works:
+/// the advice used to be "the last checkpoint is intact: lower the learning rate and --resume",
+/// which `--resume` refuses (the configuration changed) and which, unchanged, takes the same
+/// diverging step again; and a checkpoint saved at the diverging step holds the very weights
+/// whose loss is not finite.
+#[test]
+fn a_diverging_run_names_its_checkpoint_and_a_way_on() {
+    let d = tempfile::tempdir().unwrap();
+    let diverging = |checkpoint_every: usize| {
+        let text = config_text(d.path(), "tiny").replacen(
+            "[train]\nsteps = 2\n",
+            &format!(
+                "[train]\nsteps = 2\nlr = 1e30\nwarmup = 0.0\ncheckpoint_every = {checkpoint_every}\n"
+            ),
+            1,
+        );
+        RunConfig::parse(&text, Path::new("t.toml")).unwrap()
+    };
+    // No checkpoint yet: nothing is said to be intact.
+    let run = d.path().join("unsaved");
+    let e = train_pd(&diverging(100), &run, &quiet(false))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no checkpoint was saved yet; lower [train] lr and start again")
+            && !e.contains("intact"),
+        "{e}"
+    );
+    // A checkpoint after every step: the last one holds the weights of the diverging step.
+    let run = d.path().join("saved");
+    let e = train_pd(&diverging(1), &run, &quiet(false))
+        .unwrap_err()
+        .to_string();
+    let last = run.join("checkpoints/last");
+    assert!(
+        e.contains("training loss is NaN at step 1")
+            && e.contains(&format!(
+                "the last checkpoint {} (step 1) holds the weights whose loss this is",
+                last.display()
+            ))
+            && e.contains("--resume would take the same steps again")
+            && e.contains("lower [train] lr and start again in a new run folder")
+            && !e.contains("init ="),
+        "{e}"
+    );
+    // A checkpoint of an earlier step (a sane one; the rate raised in its saved schedule, so
+    // that the resumed run diverges at step 2): its weights are offered to start from.
+    let text =
+        config_text(d.path(), "tiny").replacen("[train]\nsteps = 2\n", "[train]\nsteps = 4\n", 1);
+    let config = RunConfig::parse(&text, Path::new("t.toml")).unwrap();
+    let run = d.path().join("earlier");
+    let mut first = quiet(false);
+    first.stop_after = Some(1);
+    train_pd(&config, &run, &first).unwrap();
+    let last = run.join("checkpoints/last");
+    let state_path = last.join("state.json");
+    let mut state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&state_path).unwrap()).unwrap();
+    state["schedule"]["base_lr"] = 1e30.into();
+    state["schedule"]["warmup_steps"] = 0.into();
+    std::fs::write(&state_path, state.to_string()).unwrap();
+    let e = train_pd(&config, &run, &quiet(true))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("at step 2")
+            && e.contains(&format!(
+                "the last checkpoint {} (step 1) is intact, but --resume would take the same \
+                 steps again",
+                last.display()
+            ))
+            && e.contains(&format!(
+                "from the weights of step 1 with `init = \"{}\"` in [train]",
+                std::path::absolute(&last).unwrap().display()
+            )),
+        "{e}"
+    );
+}

@@ -85,6 +85,54 @@ fn train_resume_infer_evaluate_tiny() {
             "{dir} differs between the interrupted and the uninterrupted run"
         );
     }
+    // Fine-tuning: `[train] init` starts from trained weights, so a rate too small to move
+    // them leaves them where they were (a fresh initialisation would not be near them), and
+    // the run's model must be the one there.
+    let best = full.join("checkpoints/best");
+    let mut tune = config.clone();
+    tune.train.init = Some(best.clone());
+    tune.train.steps = Some(2);
+    tune.train.lr = 1e-12;
+    tune.train.ema = None;
+    let tuned = tmp.path().join("tuned");
+    train_pd(&tune, &tuned, &options(false, None)).unwrap();
+    let (before, after) = (
+        tensors(&best.join(MODEL_FILE)),
+        tensors(&tuned.join("checkpoints/last").join(MODEL_FILE)),
+    );
+    assert_eq!(
+        before.iter().map(|t| &t.0).collect::<Vec<_>>(),
+        after.iter().map(|t| &t.0).collect::<Vec<_>>()
+    );
+    let moved = before
+        .iter()
+        .zip(&after)
+        .flat_map(|(a, b)| a.1.chunks(4).zip(b.1.chunks(4)))
+        .map(|(x, y)| {
+            let f = |c: &[u8]| f32::from_le_bytes(c.try_into().unwrap());
+            (f(x) - f(y)).abs()
+        })
+        .fold(0.0f32, f32::max);
+    assert!(moved < 1e-6, "fine-tuning moved a weight by {moved}");
+    let mut other = tune.clone();
+    other.model.objective = pdnav_train::config::ObjectiveChoice::Regression;
+    let e = train_pd(&other, &tmp.path().join("other"), &options(false, None))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("another configuration") && e.contains("best"),
+        "{e}"
+    );
+    let mut both = tune.clone();
+    both.model.vae = Some(full.join("vae"));
+    let e = train_pd(&both, &tmp.path().join("both"), &options(false, None))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("[train] init") && e.contains("[model] vae"),
+        "{e}"
+    );
+
     let log_a = MetricsLog::read(&full).unwrap();
     let log_b = MetricsLog::read(&split).unwrap();
     assert_eq!(log_a.len(), log_b.len());

@@ -90,4 +90,7 @@ fn print_table(format: Format, s: &RecordingSummary) {
             r.file.display()
         );
     }
+    for note in &s.notes {
+        println!("note             {note}");
+    }
 }

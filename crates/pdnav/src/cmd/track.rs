@@ -2,22 +2,30 @@
 //! tracked as it is written, from standard input or a file that is still growing (followed like
 //! `tail -f`). Each stretch of trajectory is written (TUM) as soon as its windows have run,
 //! flushed, and equal to what `infer` writes for those samples on the finished log with the same
-//! `--batch`, `--seed`, `--steps` and `--prompt` (`pdnav_eval::streaming` says what differs). The output file is a log written as it goes, not
-//! staged: what has been written stays whole if the run stops. The end of the input, `--idle`
+//! `--batch`, `--seed`, `--steps` and `--prompt` (`pdnav_eval::streaming` says what differs).
+//! The output file is a log written as it goes: a previous file stays as it was until the first
+//! stretch replaces it whole (written beside it and renamed), and the stretches after it are
+//! appended, each in one write; one that a full disk cuts short is cut off again, so that the
+//! file ends with a whole stretch. The end of the input, `--idle`
 //! seconds without a new line, or Ctrl-C (status 130) run the last windows and end; a malformed
 //! line ends the run with an error naming it (status 1), after the stretches already written; a
 //! second Ctrl-C exits at once, which can cut the stretch being written.
+//!
+//! A Sensor Logger or phyphox export (folder, zip or one set's CSV), which the app writes whole
+//! when the recording stops, is loaded by its loader as `infer` loads it and then run through the
+//! same tracker, stretch by stretch (`pdnav_eval::streaming::track_recording`).
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
+use pdnav_data::Format;
 use pdnav_eval::estimator::{PredictRequest, PromptChoice, DEFAULT_SEED};
 use pdnav_eval::estimators::PdEstimator;
-use pdnav_eval::streaming::PhoneTracker;
+use pdnav_eval::streaming::{track_recording, PhoneTracker};
 use pdnav_model::model_folder::{model_kind, resolve_model_dir, ModelKind};
 
 use crate::cancel;
@@ -33,7 +41,8 @@ pub struct Args {
     #[arg(long)]
     pub model: PathBuf,
     /// The phone log: a CSV whose first line names the columns (time, accelerometer, gyroscope,
-    /// optionally the orientation quaternion), followed as it grows; `-`: standard input.
+    /// optionally the orientation quaternion), followed as it grows; `-`: standard input. A
+    /// Sensor Logger or phyphox export is read whole, then tracked.
     #[arg(long, default_value = "-")]
     pub input: PathBuf,
     /// Stop at the end of the file instead of waiting for more lines (standard input always
@@ -43,8 +52,8 @@ pub struct Args {
     /// End after this many seconds without a new line.
     #[arg(long, value_name = "SECONDS")]
     pub idle: Option<f64>,
-    /// Output trajectory (TUM), replaced at the start, then written and flushed stretch by
-    /// stretch (default: standard output).
+    /// Output trajectory (TUM), replaced when the first stretch is ready (or at the end of a run
+    /// that gave none), then appended to stretch by stretch (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// DPM-Solver++ steps (default: the model's, 1).
@@ -95,12 +104,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let estimator =
         PdEstimator::load(&dir).with_context(|| format!("loading the model {}", dir.display()))?;
-    let request = PredictRequest {
-        steps: args.steps,
-        prompt: PromptChoice::from_arg(args.prompt.as_deref()),
-        seed: args.seed,
-        batch: args.batch,
-    };
+    if !stdin && is_app_export(&args.input) {
+        return track_export(&args, &estimator);
+    }
+    let request = request(&args);
     let source = if stdin {
         PathBuf::from("<stdin>")
     } else {
@@ -110,12 +117,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (!stdin).then_some(args.input.as_path()),
         !stdin && !args.stop_at_eof,
     )?;
-    let mut out: Box<dyn Write> = match &args.out {
-        Some(path) => Box::new(BufWriter::new(
-            File::create(path).with_context(|| format!("creating {}", path.display()))?,
-        )),
-        None => Box::new(std::io::stdout().lock()),
-    };
+    let mut out = sink(&args);
     let mut tracker = PhoneTracker::new(&estimator, request, &source);
     let _ = cancel::flag();
 
@@ -152,7 +154,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let stretches = tracker.finish()?;
     writer.compute += started.elapsed();
     writer.write(&mut out, &stretches, tracker.latest_time())?;
-    drop(out);
+    out.finish()?;
 
     let stats = tracker.stats();
     let seconds = stats.samples as f64 / pdnav_data::RECORDING_RATE_HZ;
@@ -183,9 +185,74 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(prompt) = &stats.prompt {
         eprintln!("prompt: {prompt}");
     }
+    for note in tracker.notes() {
+        eprintln!("note: {note}");
+    }
     if stopped {
         return Err(Stopped.into());
     }
+    Ok(())
+}
+
+/// The prediction settings of the command line.
+fn request(args: &Args) -> PredictRequest {
+    PredictRequest {
+        steps: args.steps,
+        prompt: PromptChoice::from_arg(args.prompt.as_deref()),
+        seed: args.seed,
+        batch: args.batch,
+    }
+}
+
+/// Where the stretches go: `--out`, else standard output.
+fn sink(args: &Args) -> Sink {
+    match &args.out {
+        Some(path) => Sink::File {
+            path: path.clone(),
+            file: None,
+            whole: 0,
+        },
+        None => Sink::Stdout(std::io::stdout().lock()),
+    }
+}
+
+/// Whether `path` is a Sensor Logger or phyphox export (a folder, a zip, or one set's CSV),
+/// which the app writes whole when the recording stops.
+fn is_app_export(path: &Path) -> bool {
+    matches!(
+        pdnav_data::detect(path),
+        Ok(Format::SensorLogger | Format::Phyphox)
+    )
+}
+
+/// `track` on an app export: loaded whole by its loader (as `infer` loads it), then run
+/// through the tracker batch by batch, each stretch written as it completes.
+fn track_export(args: &Args, estimator: &PdEstimator) -> anyhow::Result<()> {
+    let recording = pdnav_eval::inference::load_recording(&args.input, None, None)
+        .with_context(|| format!("loading {}", args.input.display()))?;
+    for note in &recording.provenance.notes {
+        eprintln!("note: {note}");
+    }
+    let request = request(args);
+    let mut out = sink(args);
+    let mut writer = Stretches::default();
+    let latest = recording.t.last().copied();
+    let stats = track_recording(estimator, request, &recording, |stretch| {
+        writer
+            .write(&mut out, &[stretch], latest)
+            .map_err(|e| pdnav_eval::Error::invalid(format!("{e:#}")))
+    })?;
+    out.finish()?;
+    eprintln!(
+        "processed {:.1} s of IMU ({} samples, {} windows in {} batches of up to {}) in {:.2} \
+         s of model time",
+        recording.duration_s(),
+        stats.samples,
+        stats.windows,
+        stats.batches,
+        args.batch,
+        stats.compute.as_secs_f64()
+    );
     Ok(())
 }
 
@@ -203,7 +270,7 @@ impl Stretches {
     /// each stretch's latency (since its first sample) is measured.
     fn write(
         &mut self,
-        out: &mut dyn Write,
+        out: &mut Sink,
         stretches: &[pdnav_core::trajectory::Trajectory],
         latest: Option<f64>,
     ) -> anyhow::Result<()> {
@@ -214,9 +281,7 @@ impl Stretches {
             } else {
                 text.split_once('\n').map_or("", |(_, poses)| poses)
             };
-            out.write_all(text.as_bytes())
-                .and_then(|()| out.flush())
-                .context("writing the trajectory")?;
+            out.write(text.as_bytes())?;
             if let (Some(latest), Some(first)) = (latest, stretch.t.first()) {
                 let latency = (latest - first).max(0.0);
                 self.latency_sum += latency;
@@ -229,6 +294,72 @@ impl Stretches {
 
     fn mean_latency(&self) -> f64 {
         self.latency_sum / self.written.max(1) as f64
+    }
+}
+
+/// Where the stretches go: standard output, or the `--out` file, created by the first stretch
+/// (through a temporary file beside it, so that a previous file stays whole until then) and
+/// appended to after it; `whole` counts the bytes of the stretches written whole.
+enum Sink {
+    Stdout(std::io::StdoutLock<'static>),
+    File {
+        path: PathBuf,
+        file: Option<File>,
+        whole: u64,
+    },
+}
+
+impl Sink {
+    /// Writes one stretch's text and flushes it. A file that the write leaves cut short (a
+    /// full disk, a file-size limit) is cut back to its last whole stretch.
+    fn write(&mut self, text: &[u8]) -> anyhow::Result<()> {
+        match self {
+            Sink::Stdout(out) => out
+                .write_all(text)
+                .and_then(|()| out.flush())
+                .context("writing the trajectory to standard output"),
+            Sink::File { path, file, whole } => {
+                let Some(f) = file else {
+                    pdnav_core::io::atomic::write_file(path, text)
+                        .context("writing the trajectory")?;
+                    let opened = OpenOptions::new()
+                        .append(true)
+                        .open(&*path)
+                        .with_context(|| format!("opening {} to append to it", path.display()))?;
+                    *file = Some(opened);
+                    *whole = text.len() as u64;
+                    return Ok(());
+                };
+                if let Err(e) = f.write_all(text) {
+                    let cut = f.set_len(*whole).is_ok();
+                    return Err(e).with_context(|| {
+                        format!(
+                            "writing the trajectory to {}{}",
+                            path.display(),
+                            if cut {
+                                " (it ends with the last stretch written whole)"
+                            } else {
+                                ""
+                            }
+                        )
+                    });
+                }
+                *whole += text.len() as u64;
+                Ok(())
+            }
+        }
+    }
+
+    /// Ends the output: a file that no stretch created is replaced by an empty one, so that it
+    /// never shows an earlier run's trajectory as this one's.
+    fn finish(&mut self) -> anyhow::Result<()> {
+        if let Sink::File {
+            path, file: None, ..
+        } = self
+        {
+            pdnav_core::io::atomic::write_file(path, b"").context("writing the trajectory")?;
+        }
+        Ok(())
     }
 }
 

@@ -89,6 +89,76 @@ fn damaged_weights_stop_infer_and_a_folder_without_digest_warns() {
     );
 }
 
+/// Sets element 0 of the first F32 tensor (in name order) of a safetensors file to NaN, keeping
+/// the file well-formed; returns the tensor's name.
+fn poison_first_tensor(weights: &Path) -> String {
+    let mut bytes = std::fs::read(weights).unwrap();
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let header: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_slice(&bytes[8..8 + n]).unwrap();
+    let (name, info) = header
+        .iter()
+        .filter(|(k, v)| *k != "__metadata__" && v["dtype"] == "F32")
+        .min_by_key(|(k, _)| k.as_str())
+        .unwrap();
+    let at = 8 + n + info["data_offsets"][0].as_u64().unwrap() as usize;
+    bytes[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    std::fs::write(weights, &bytes).unwrap();
+    name.clone()
+}
+
+/// NaN weights whose digest was written again for them (so the digest check passes) are refused
+/// when the model loads, naming the file and the tensor; they used to run and surface as a
+/// non-finite trajectory.
+#[test]
+fn nan_weights_with_a_matching_digest_stop_infer_naming_the_tensor() {
+    let d = tempfile::tempdir().unwrap();
+    let model = model_copy(d.path());
+    let csv = phone_log(d.path());
+    let out = d.path().join("out.tum");
+    let tensor = poison_first_tensor(&model.join("model.safetensors"));
+    let digest = Command::new("sh")
+        .args([
+            "-c",
+            "sha256sum model.safetensors > model.safetensors.sha256",
+        ])
+        .current_dir(&model)
+        .status()
+        .unwrap();
+    assert!(digest.success());
+    let run = infer(&model, &csv, &out);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "NaN weights ran: {err}");
+    assert!(
+        err.contains("model.safetensors: tensor `")
+            && err.contains(&format!("`{tensor}` holds NaN at element 0"))
+            && err.contains("use an earlier checkpoint"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+/// A model folder without `training.json` runs as a world-frame model, which the committed
+/// (heading-frame) models are not: a warning says so, naming the file and what to do; it used
+/// to run without a word, its trajectory wrong.
+#[test]
+fn a_model_folder_without_training_json_runs_with_a_warning() {
+    let d = tempfile::tempdir().unwrap();
+    let model = model_copy(d.path());
+    std::fs::remove_file(model.join("training.json")).unwrap();
+    let csv = phone_log(d.path());
+    let run = infer(&model, &csv, &d.path().join("out.tum"));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    assert!(
+        err.contains("warning:")
+            && err.contains("training.json: missing")
+            && err.contains("world-frame windows")
+            && err.contains("copy training.json from the checkpoint"),
+        "{err}"
+    );
+}
+
 const GT: &str = "0.0 0 0 0 0 0 0 1\n0.1 1 0 0 0 0 0 1\n0.2 2 0 0 0 0 0 1\n0.3 3 1 0 0 0 0 1\n";
 
 fn write(dir: &Path, name: &str, text: &str) -> String {

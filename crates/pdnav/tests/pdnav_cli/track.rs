@@ -303,3 +303,57 @@ fn a_bad_line_is_named_and_what_was_written_stays() {
         "{stderr}"
     );
 }
+
+/// The phone-app fixtures of `pdnav-data` (tests/fixtures/phone_apps/README.md).
+fn app_fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../pdnav-data/tests/fixtures/phone_apps")
+        .join(name)
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    if from.is_dir() {
+        std::fs::create_dir_all(to).unwrap();
+        for entry in std::fs::read_dir(from).unwrap() {
+            let entry = entry.unwrap();
+            copy_tree(&entry.path(), &to.join(entry.file_name()));
+        }
+    } else {
+        std::fs::copy(from, to).unwrap();
+    }
+}
+
+#[test]
+fn app_exports_are_tracked_as_infer_infers_them() {
+    let d = tempfile::tempdir().unwrap();
+    for (fixture, batch) in [
+        ("sensor_logger/android", "1"),
+        ("sensor_logger/ios.zip", "2"),
+        ("phyphox/simple_android.zip", "1"),
+    ] {
+        let from = app_fixture(fixture);
+        let export = d.path().join(from.file_name().unwrap());
+        copy_tree(&from, &export);
+        let out = d.path().join("tracked.tum");
+        let run = pdnav(&[
+            "track",
+            "--model",
+            &model(),
+            "--input",
+            export.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--batch",
+            batch,
+        ]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(run.status.success(), "{fixture}: {stderr}");
+        assert!(
+            stderr.contains("processed") && stderr.contains("note: "),
+            "{fixture}: {stderr}"
+        );
+        let tracked = std::fs::read_to_string(&out).unwrap();
+        let identical = assert_same_trajectory(&tracked, &infer(&export, batch));
+        println!("{fixture}, batch {batch}: identical TUM text: {identical}");
+    }
+}
