@@ -13,10 +13,11 @@
 //! zip entries, and raw bytes of any file. A case passes when the call neither panics nor fails
 //! with an error that names no file of its input, and what it returns is valid.
 //!
-//! `PDNAV_FUZZ_CASES` sets the cases of every target (by default each has its own few, about
-//! 30 s for all in the test profile) and `PDNAV_FUZZ_SEED` the seed (0). The long run of
-//! docs/BENCHMARKS.md:
+//! `PDNAV_FUZZ_CASES` sets the cases of every target (by default each has its own few hundred
+//! to few thousand, under 20 s for all) and `PDNAV_FUZZ_SEED` the seed (0):
 //! `PDNAV_FUZZ_CASES=1000000 cargo test --release -p pdnav --test pdnav_cli fuzz -- --nocapture --test-threads 1`.
+//! Without `--release` the (optimised) test profile keeps overflow checks, which caught every
+//! panic found so far; docs/BENCHMARKS.md records a long run.
 //! A finding is shrunk, its files are kept under `target/tmp/fuzz/<target>/` and the test fails
 //! describing its mutations; each one found is a regression test (at the end of this module, or
 //! beside its fix).
@@ -828,7 +829,7 @@ fn mutate_zip(entries: &mut Vec<(String, Content)>, deflate: &mut bool, g: &mut 
 }
 
 /// A target: its seed files (relative paths), the path its call is given, and the call, which
-/// returns an error's message or `Ok` for a valid result.
+/// returns the messages of its errors, or `Ok` for a valid result.
 struct Target {
     name: &'static str,
     files: Vec<SeedFile>,
@@ -836,19 +837,27 @@ struct Target {
     /// Cases run by default in the test suite.
     cases: u64,
     call: fn(&Path, &mut Gen) -> Result<(), Vec<String>>,
-    /// Brings the seed's other files in line with a mutated one (a model folder's digest).
     fix_up: Option<FixUp>,
 }
 
-/// Brings a case's files (mutated) in line with each other, given the seed's.
+/// Brings a case's mutated files in line with each other (a model folder's digest), given the
+/// seed's.
 type FixUp = fn(&mut [SeedFile], &[SeedFile]);
 
 /// What a case found.
-#[derive(Debug, Clone, PartialEq)]
 enum Finding {
     Panic(String),
     /// An error whose message names no file of the input.
     Unnamed(String),
+}
+
+impl std::fmt::Display for Finding {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            Finding::Panic(panic) => write!(f, "a panic: {panic}"),
+            Finding::Unnamed(msg) => write!(f, "an error naming no file of the input: {msg}"),
+        }
+    }
 }
 
 thread_local! {
@@ -880,10 +889,10 @@ fn env_u64(name: &str) -> Option<u64> {
     )
 }
 
-/// The generator of mutation `step` of case `case` (`step` 0 draws the case's mutation count,
-/// [`CALL`] the call's options).
+/// The generator step that draws a case's call options (step 0 draws its mutation count).
 const CALL: u64 = u64::MAX;
 
+/// The generator of step `step` of case `case`.
 fn gen(seed: u64, target: &str, case: u64, step: u64) -> Gen {
     let name = target.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
         (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
@@ -994,10 +1003,7 @@ fn fuzz(target: Target) {
         &seed_files,
         gen(seed, target.name, 0, CALL),
     ) {
-        panic!(
-            "fuzz {}: the unmutated seed fails: {finding:?}",
-            target.name
-        );
+        panic!("fuzz {}: the unmutated seed fails: {finding}", target.name);
     }
     let mut slowest = (0.0, 0);
     for case in 0..cases {
@@ -1057,7 +1063,7 @@ fn report(
         }
     }
     let (files, done) = mutated(target, seed, case, &steps);
-    let finding = run(target, work, &files, gen(seed, target.name, case, CALL));
+    let finding = run(target, work, &files, gen(seed, target.name, case, CALL)).unwrap_or(finding);
     let kept = Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("fuzz")
         .join(target.name)
@@ -1070,7 +1076,7 @@ fn report(
         }
     }
     panic!(
-        "fuzz {}: case {case} (PDNAV_FUZZ_SEED={seed}, mutation steps {steps:?}) found {finding:?}\n\
+        "fuzz {}: case {case} (PDNAV_FUZZ_SEED={seed}, mutation steps {steps:?}) found {finding}\n\
          mutations:\n  {}\nfiles kept in {}",
         target.name,
         done.join("\n  "),
