@@ -19,7 +19,6 @@
 //! that are not all finite ([`check_finite_weights`]), naming the tensor, since they would
 //! surface only as a non-finite trajectory.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use pdnav_core::io::atomic::{recover_dir, write_files};
@@ -187,7 +186,8 @@ pub fn write_config<T: Serialize>(dir: &Path, kind: ModelKind, config: &T) -> Re
     let digest_path = dir.join(DIGEST_FILE);
     let weights = dir.join(MODEL_FILE);
     let digest_line = if weights.is_file() {
-        format!("{}  {MODEL_FILE}\n", sha256_hex(&weights)?)
+        let bytes = std::fs::read(&weights).map_err(Error::io(&weights))?;
+        format!("{}  {MODEL_FILE}\n", sha256_hex(&bytes))
     } else {
         String::new()
     };
@@ -203,8 +203,13 @@ pub fn write_config<T: Serialize>(dir: &Path, kind: ModelKind, config: &T) -> Re
 /// configuration type's to refuse, and errors name the file's line.
 pub fn read_config<T: DeserializeOwned>(dir: &Path, kind: ModelKind) -> Result<T> {
     let path = config_path(dir)?;
-    verify_weights(dir)?;
-    check_finite_weights(dir)?;
+    // One read of the weights serves both checks.
+    let weights = dir.join(MODEL_FILE);
+    if weights.is_file() {
+        let bytes = std::fs::read(&weights).map_err(Error::io(&weights))?;
+        verify_digest(dir, &bytes)?;
+        finite_weights(&weights, &bytes)?;
+    }
     let text = std::fs::read_to_string(&path).map_err(Error::io(&path))?;
     let syntax = |cause: serde_json::Error| Error::ConfigSyntax {
         path: path.clone(),
@@ -234,10 +239,17 @@ pub fn read_config<T: DeserializeOwned>(dir: &Path, kind: ModelKind) -> Result<T
 /// without weights is left to the loader to report.
 pub fn verify_weights(dir: &Path) -> Result<()> {
     let weights = dir.join(MODEL_FILE);
-    let digest_path = dir.join(DIGEST_FILE);
     if !weights.is_file() {
         return Ok(());
     }
+    let bytes = std::fs::read(&weights).map_err(Error::io(&weights))?;
+    verify_digest(dir, &bytes)
+}
+
+/// [`verify_weights`] on the weights' `bytes`, already read.
+fn verify_digest(dir: &Path, bytes: &[u8]) -> Result<()> {
+    let weights = dir.join(MODEL_FILE);
+    let digest_path = dir.join(DIGEST_FILE);
     if !digest_path.exists() {
         eprintln!(
             "warning: {}: no {DIGEST_FILE} beside it, so damaged weights would go unnoticed (a \
@@ -263,7 +275,7 @@ pub fn verify_weights(dir: &Path) -> Result<()> {
             )
         })?
         .to_ascii_lowercase();
-    let found = sha256_hex(&weights)?;
+    let found = sha256_hex(bytes);
     if found != expected {
         return Err(Error::WeightsDigest {
             path: weights,
@@ -280,15 +292,20 @@ pub fn verify_weights(dir: &Path) -> Result<()> {
 /// are in all. A folder without weights, or weights that do not parse, are left to the loader to
 /// report.
 pub fn check_finite_weights(dir: &Path) -> Result<()> {
-    use burn::tensor::{bf16, f16};
-    use safetensors::Dtype;
-
     let weights = dir.join(MODEL_FILE);
     if !weights.is_file() {
         return Ok(());
     }
     let bytes = std::fs::read(&weights).map_err(Error::io(&weights))?;
-    let Ok(tensors) = safetensors::SafeTensors::deserialize(&bytes) else {
+    finite_weights(&weights, &bytes)
+}
+
+/// [`check_finite_weights`] on the `bytes` of the file `weights`, already read.
+fn finite_weights(weights: &Path, bytes: &[u8]) -> Result<()> {
+    use burn::tensor::{bf16, f16};
+    use safetensors::Dtype;
+
+    let Ok(tensors) = safetensors::SafeTensors::deserialize(bytes) else {
         return Ok(());
     };
     let mut names = tensors.names();
@@ -329,7 +346,7 @@ pub fn check_finite_weights(dir: &Path) -> Result<()> {
     match first {
         None => Ok(()),
         Some((tensor, index, value)) => Err(Error::NonFiniteWeights {
-            path: weights,
+            path: weights.to_path_buf(),
             tensor,
             index,
             value,
@@ -338,23 +355,12 @@ pub fn check_finite_weights(dir: &Path) -> Result<()> {
     }
 }
 
-/// The SHA-256 of the file at `path`, in lower-case hexadecimal.
-fn sha256_hex(path: &Path) -> Result<String> {
-    let mut file = std::fs::File::open(path).map_err(Error::io(path))?;
-    let mut hasher = Sha256::new();
-    let mut buffer = vec![0u8; 1 << 20];
-    loop {
-        let n = file.read(&mut buffer).map_err(Error::io(path))?;
-        if n == 0 {
-            break;
-        }
-        hasher.update(&buffer[..n]);
-    }
-    Ok(hasher
-        .finalize()
+/// The SHA-256 of `bytes`, in lower-case hexadecimal.
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))
-        .collect())
+        .collect()
 }
 
 /// A JSON object read without one of its keys, so that the configuration type sees its own keys

@@ -212,7 +212,11 @@ pub fn load_with(path: &Path, options: &LoadOptions) -> Result<(Recording, Detai
         .into_iter()
         .find(|name| export.contains(name))
     {
-        Some(name) => Some(read_sensor_at_any_rate(&mut export, name, &mut repairs)?),
+        // Any rate: the magnetometer only steers the heading.
+        Some(name) => Some(Series::at_any_rate(
+            sensor_table(&mut export, name)?,
+            &mut repairs,
+        )?),
         None => {
             notes.push(format!(
                 "no {MAGNETOMETER}: enable the Magnetometer in Sensor Logger to hold the heading"
@@ -305,15 +309,6 @@ fn read_sensor(
     repairs: &mut Vec<crate::recording::Repair>,
 ) -> Result<Series> {
     Series::new(sensor_table(export, name)?, SLOW, repairs)
-}
-
-/// [`read_sensor`] without the rate check (the magnetometer only steers the heading).
-fn read_sensor_at_any_rate(
-    export: &mut Export,
-    name: &str,
-    repairs: &mut Vec<crate::recording::Repair>,
-) -> Result<Series> {
-    Series::at_any_rate(sensor_table(export, name)?, repairs)
 }
 
 /// The `seconds_elapsed, x, y, z` columns of one sensor file.
